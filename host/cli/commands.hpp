@@ -1,0 +1,22 @@
+// Subcommands of the `cadmate` binary (SPEC 11). Each registers its options on `app` and
+// returns the function that runs it (returning the process exit status).
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace cadmate::cli {
+
+using Runner = std::function<int()>;
+
+// Exit statuses of SPEC 11.
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+
+Runner add_reward(CLI::App& app);
+Runner add_synth(CLI::App& app);
+Runner add_filter(CLI::App& app);
+Runner add_validate(CLI::App& app);
+
+}  // namespace cadmate::cli

@@ -1,0 +1,48 @@
+// `cadmate`: one binary, one subcommand per job (SPEC 11). Logs go to stderr through
+// spdlog; results go to files or stdout.
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <exception>
+#include <map>
+
+#include "cli/commands.hpp"
+
+int main(int argc, char** argv) {
+    auto logger = spdlog::stderr_color_mt("cadmate");
+    spdlog::set_default_logger(logger);
+    spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
+
+    CLI::App app{"cadmate: batch rollout engine for RL of CAD assembly models"};
+    app.set_version_flag("--version", std::string(CADMATE_VERSION));
+    app.require_subcommand(1);
+    std::string log_level = "info";
+    app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off")->capture_default_str();
+
+    std::map<const CLI::App*, cadmate::cli::Runner> runners;
+    auto reg = [&](auto add, const char* name, const char* help) {
+        CLI::App* sub = app.add_subcommand(name, help);
+        runners[sub] = add(*sub);
+    };
+    reg(cadmate::cli::add_reward, "reward", "Score rollouts (SPEC 9); no inputs = the embedded default");
+    reg(cadmate::cli::add_synth, "synth", "Write a procedural synthetic dataset");
+    reg(cadmate::cli::add_filter, "filter", "pass@k data filter over a rewards JSONL");
+    reg(cadmate::cli::add_validate, "validate", "Load a dataset, print its errors and warnings");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int code = app.exit(e);
+        // --help / --version exit 0; every other parse error is a usage error (SPEC 11).
+        return code == 0 ? 0 : cadmate::cli::kExitUsage;
+    }
+    spdlog::set_level(spdlog::level::from_str(log_level));
+    try {
+        for (auto& [sub, run] : runners)
+            if (sub->parsed()) return run();
+    } catch (const std::exception& e) {
+        spdlog::error("{}", e.what());
+        return cadmate::cli::kExitFailure;
+    }
+    return cadmate::cli::kExitUsage;
+}

@@ -1,0 +1,53 @@
+// Scoring a batch of rollouts (SPEC 4, 6, 9): parse -> execute -> sweep -> score in
+// parallel over rollouts, then group advantages over the whole batch.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "data/assembly.hpp"
+#include "parse/rollout_reader.hpp"
+#include "score/rewards.hpp"
+
+namespace cadmate {
+
+// Sweeps every move of an execution; returns one TurnCollision per Execution::moves entry.
+using SweepFunction = std::function<std::vector<TurnCollision>(const Assembly&, const Execution&)>;
+
+struct CollisionSettings {
+    bool on = false;
+    double eps = 0.01;
+    double step = 0.01;
+    std::string collide_with = "placed";  // "placed" | "all"
+};
+
+struct BatchOptions {
+    RewardConfig config;
+    CollisionSettings collisions;
+    SweepFunction sweep;                        // required when collisions.on
+    int threads = 0;                            // 0 = all hardware threads
+    std::function<void(size_t done)> progress;  // called from worker threads (thread-safe callee)
+};
+
+struct RolloutResult {
+    bool ok = false;                  // scored (false: bad line, unknown or failed assembly)
+    std::string error;                // why not scored
+    RolloutScore score;
+    std::vector<std::string> errors;  // format errors of the response (scored rollouts)
+    double advantage = 0.0;
+};
+
+std::vector<RolloutResult> score_batch(const Dataset& dataset, const std::vector<RolloutRecord>& rollouts,
+                                       const BatchOptions& options);
+
+// Score one record (no advantage): used by score_batch and the server.
+RolloutResult score_record(const Dataset& dataset, const RolloutRecord& record, const BatchOptions& options);
+
+struct BatchSummary {
+    size_t rollouts = 0, scored = 0, bad = 0;
+    double mean_reward = 0, pass_rate = 0, format_rate = 0, mean_spatial = 0, mean_collision_free = 0;
+};
+BatchSummary summarize(const std::vector<RolloutResult>& results);
+
+}  // namespace cadmate

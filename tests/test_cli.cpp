@@ -1,0 +1,138 @@
+// The `cadmate` binary end to end: exit statuses of SPEC 11, the bad-line rules of SPEC 9,
+// the embedded default, synth -> reward -> filter on disk.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "data/dataset_io.hpp"
+#include "data/embedded_default.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct CliRun {
+    int status = -1;
+    std::string out;
+};
+
+// Runs the CLI with stdout captured (stderr to a file beside it, for diagnostics).
+CliRun run_cli(const std::string& args) {
+    const std::string cmd = std::string(CADMATE_CLI_PATH) + " " + args + " 2>" + (fs::temp_directory_path() / "cadmate-cli-test.err").string();
+    CliRun r;
+    FILE* p = popen(cmd.c_str(), "r");
+    if (!p) return r;
+    std::array<char, 65536> buf;
+    size_t n;
+    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+    const int st = pclose(p);
+    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return r;
+}
+
+std::vector<json> lines(const std::string& text) {
+    std::vector<json> out;
+    std::istringstream in(text);
+    std::string l;
+    while (std::getline(in, l))
+        if (!l.empty()) out.push_back(json::parse(l));
+    return out;
+}
+
+fs::path temp_dir(const std::string& name) {
+    const fs::path d = fs::temp_directory_path() / ("cadmate-cli-" + name + "-" + std::to_string(::getpid()));
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+}
+
+}  // namespace
+
+TEST(Cli, UsageErrorsExitTwo) {
+    EXPECT_EQ(run_cli("").status, 2);
+    EXPECT_EQ(run_cli("no-such-command").status, 2);
+    EXPECT_EQ(run_cli("reward --eps -1").status, 2);
+    EXPECT_EQ(run_cli("reward --dataset /tmp").status, 2);  // --rollouts missing
+    EXPECT_EQ(run_cli("synth").status, 2);                  // --out required
+    EXPECT_EQ(run_cli("reward --help").status, 0);
+}
+
+TEST(Cli, EmbeddedDefaultShowsEveryField) {
+    const CliRun r = run_cli("reward");
+    ASSERT_EQ(r.status, 0);
+    const auto out = lines(r.out);
+    const auto expected = cadmate::make_embedded_default();
+    ASSERT_EQ(out.size(), expected.lines.size());
+    size_t passed = 0, failed = 0, errors = 0, bad = 0, perfect = 0;
+    for (const auto& j : out) {
+        EXPECT_EQ(j.at("collisions"), "off");
+        if (j.at("reward").is_null()) {
+            ++bad;
+            continue;
+        }
+        if (j.at("passed").get<bool>()) ++passed; else ++failed;
+        if (!j.at("errors").empty()) ++errors;
+        if (j.at("reward").get<double>() == 1.0) ++perfect;
+        EXPECT_TRUE(j.contains("advantage"));
+        EXPECT_FALSE(j.at("parts").empty());
+    }
+    EXPECT_GT(passed, 0u);
+    EXPECT_GT(failed, 0u);
+    EXPECT_GT(errors, 0u);
+    EXPECT_EQ(bad, 2u);  // an unknown assembly and a truncated JSON line
+    EXPECT_GE(perfect, 2 * expected.dataset.assemblies.size());  // GT in both modes
+}
+
+TEST(Cli, SynthRewardFilterOnDisk) {
+    const fs::path dir = temp_dir("e2e");
+    ASSERT_EQ(run_cli("synth --out " + (dir / "ds").string() + " --count 3 --parts 3-5 --seed 5").status, 0);
+    const cadmate::Dataset ds = cadmate::load_dataset((dir / "ds").string());
+    ASSERT_EQ(ds.assemblies.size(), 3u);
+    ASSERT_TRUE(ds.failed.empty());
+
+    // Per assembly: 3 GT rollouts and 1 empty one -> pass@k keeps every group (3 of 4 pass).
+    std::ofstream f(dir / "r.jsonl");
+    size_t n = 0;
+    for (const auto& a : ds.assemblies) {
+        for (int k = 0; k < 3; ++k, ++n)
+            f << json{{"assembly", a.id}, {"mode", "plain"}, {"text", cadmate::gt_plain_text(a)}}.dump() << "\n";
+        f << json{{"assembly", a.id}, {"mode", "plain"}, {"text", "nothing"}}.dump() << "\n";
+        ++n;
+    }
+    f << "{broken\n";
+    f << json{{"assembly", "ghost"}, {"text", ""}}.dump() << "\n";
+    f.close();
+
+    const std::string base = "reward --dataset " + (dir / "ds").string() + " --rollouts " + (dir / "r.jsonl").string();
+    CliRun r = run_cli(base);
+    ASSERT_EQ(r.status, 0);
+    auto out = lines(r.out);
+    ASSERT_EQ(out.size(), n + 2);
+    EXPECT_TRUE(out[n]["reward"].is_null());
+    EXPECT_NE(out[n]["error"].get<std::string>().find("line " + std::to_string(n + 1)), std::string::npos);
+    EXPECT_NE(out[n + 1]["error"].get<std::string>().find("unknown assembly ghost"), std::string::npos);
+    EXPECT_EQ(out[0]["reward"].get<double>(), 1.0);
+    EXPECT_TRUE(out[0]["passed"].get<bool>());
+    EXPECT_FALSE(out[3]["passed"].get<bool>());
+    // Advantages within a group: three equal GT rewards above one bad one.
+    EXPECT_GT(out[0]["advantage"].get<double>(), 0.0);
+    EXPECT_LT(out[3]["advantage"].get<double>(), 0.0);
+
+    EXPECT_EQ(run_cli(base + " --strict").status, 1);
+    ASSERT_EQ(run_cli(base + " --out " + (dir / "rw.jsonl").string()).status, 0);
+    r = run_cli("filter --rewards " + (dir / "rw.jsonl").string());
+    ASSERT_EQ(r.status, 0);
+    out = lines(r.out);
+    ASSERT_EQ(out.size(), 3u);
+    EXPECT_EQ(out[0]["k"], 4);
+    EXPECT_EQ(out[0]["passed"], 3);
+    fs::remove_all(dir);
+}
