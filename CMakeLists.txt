@@ -39,6 +39,7 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(tinyobjloader REQUIRED)
+find_package(embree 3 REQUIRED)
 find_package(Threads REQUIRED)
 
 if(CADMATE_FUZZ)
@@ -62,7 +63,7 @@ target_compile_definitions(cadmate_engine PUBLIC
   $<$<BOOL:${CADMATE_HAVE_CUDA}>:CADMATE_HAVE_CUDA_TOOLKIT=1>)
 target_link_libraries(cadmate_engine PUBLIC
   Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt TBB::tbb
-  tinyobjloader::tinyobjloader Threads::Threads)
+  tinyobjloader::tinyobjloader embree Threads::Threads)
 
 # --- the CLI ------------------------------------------------------------------------------
 file(GLOB CADMATE_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/host/cli/*.cpp)

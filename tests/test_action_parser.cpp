@@ -479,6 +479,14 @@ TEST(ActionParser, TurnsBeyondTheLimitAreNotParsed) {
     ASSERT_EQ(r.errors.size(), 1u);
     EXPECT_EQ(r.errors[0].kind, K::TooManyTurns);
     EXPECT_EQ(r.errors[0].offset, text.find("<trajectory>Select <|Part_4096|>"));
+    // The cut is reported even when the response's error list is already full.
+    std::string noisy;
+    for (int i = 0; i < 4100; ++i) noisy += "x" + block(kSel0);
+    const ParsedResponse n = parse_plain(noisy);
+    EXPECT_EQ(n.turns.size(), 4096u);
+    EXPECT_EQ(count_errors(n.errors, K::TooManyTurns), 1u);
+    EXPECT_EQ(count_errors(n.errors, K::TooManyErrors), 1u);
+    EXPECT_EQ(n.errors.size(), 34u);
 }
 
 TEST(ActionParser, TooManyErrorsCountsTheRest) {

@@ -404,6 +404,43 @@ TEST(MeshIo, PlyBinaryErrors) {
     }
 }
 
+// The layout write_mesh and the real data use (float x/y/z, list uchar int) has its own
+// reading loop: the same checks must hold there.
+TEST(MeshIo, PlyPlainLayoutErrors) {
+    TempDir d;
+    const Mesh cube = parse_mesh_bytes(kCubeObj, MeshFormat::Obj, "cube.obj");
+    const std::string path = (d.path / "plain.ply").string();
+    write_mesh(path, cube);
+    std::ifstream in(path, std::ios::binary);
+    const std::string plain((std::istreambuf_iterator<char>(in)), {});
+    const size_t body = plain.find("end_header\n") + 11;
+    const size_t faces = body + 8 * 12;
+    ASSERT_EQ(plain.size(), faces + 12 * 13);
+    expect_unit_cube(parse_mesh_bytes(plain, MeshFormat::Ply, "plain.ply"));
+
+    std::string idx = plain;
+    idx[faces + 13 * 4 + 1 + 4] = char(8);  // face 4, second corner
+    expect_error(d.file("p_idx.ply", idx), "face 4 (byte offset " + std::to_string(faces + 13 * 4) + ")",
+                 "vertex index 8 out of range (8 vertices)");
+    std::string neg = plain;
+    for (int k = 0; k < 4; ++k) neg[faces + 13 * 2 + 1 + k] = char(0xff);  // face 2, first corner = -1
+    expect_error(d.file("p_neg.ply", neg), "face 2 (byte offset", "vertex index -1 out of range");
+    std::string nan = plain;
+    nan.replace(body + 12 * 5 + 8, 4, std::string("\x00\x00\xc0\x7f", 4));  // vertex 5, z = NaN
+    expect_error(d.file("p_nan.ply", nan), "vertex 5 (byte offset " + std::to_string(body + 60) + ")", "finite");
+    std::string quad = plain;
+    quad[faces + 13 * 11] = char(4);  // the last face claims 4 corners: 4 bytes short
+    expect_error(d.file("p_quad.ply", quad), "face 11 (byte offset", "runs past the end");
+    expect_error(d.file("p_trunc.ply", plain.substr(0, plain.size() - 13)),
+                 "face 11 (byte offset " + std::to_string(faces + 13 * 11) + ")", "unexpected end of file");
+    std::string big = plain;
+    big.replace(big.find("element face 12"), 15, "element face 13");
+    expect_error(d.file("p_count.ply", big), "face 12 (byte offset", "unexpected end of file");
+    std::string lie = plain;  // more faces than even 1-byte lists could fill
+    lie.replace(lie.find("element face 12"), 15, "element face 157");
+    expect_error(d.file("p_lie.ply", lie), "element face (byte offset", "header says 157 face elements");
+}
+
 // Every truncation of every format either loads a valid mesh or throws DataError.
 TEST(MeshIo, EveryTruncationIsHandled) {
     const std::vector<std::pair<std::string, MeshFormat>> files = {

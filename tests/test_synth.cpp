@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -295,6 +296,16 @@ TEST(SynthCorpus, PartsAreClosedWithClosedFormVolumes) {
             ASSERT_EQ(t.open_edges, 0u) << d.assembly.id << " " << p.id;
             ASSERT_EQ(t.nonmanifold_edges, 0u) << d.assembly.id << " " << p.id;
             ASSERT_EQ(t.misoriented_edges, 0u) << d.assembly.id << " " << p.id;
+            // Welded: no two vertices share a position; no triangle collapsed.
+            std::vector<std::array<float, 3>> pos;
+            for (const auto& v : p.mesh->vertices) pos.push_back({v.x(), v.y(), v.z()});
+            std::sort(pos.begin(), pos.end());
+            ASSERT_EQ(std::adjacent_find(pos.begin(), pos.end()), pos.end()) << d.assembly.id << " " << p.id;
+            for (const auto& tr : p.mesh->triangles) {
+                const Vec3 a = p.mesh->vertices[tr[0]].cast<double>(), b = p.mesh->vertices[tr[1]].cast<double>(),
+                           c = p.mesh->vertices[tr[2]].cast<double>();
+                ASSERT_GT((b - a).cross(c - a).norm(), 1e-12) << d.assembly.id << " " << p.id;
+            }
             const double vol = mesh_signed_volume(*p.mesh);
             ASSERT_GT(vol, 0) << d.assembly.id << " " << p.id;
             const double k3 = std::pow(info.scale, 3);
@@ -461,8 +472,9 @@ TEST(SynthCorpus, InitialPosesSatisfyTheProjectionCriterion) {
     }
 }
 
-// Tight fits never penetrate: every peg vertex within the hole's axial span lies inside
-// the hole's polygon prism, and the peg reaches the nominal radius (the fit is tight).
+// Tight fits never penetrate: cut the peg (at its final pose) by planes across the hole
+// at 5%, 50% and 95% of the stretch where peg and hole overlap; every point where a peg edge crosses a plane lies
+// inside the hole's polygon, and the cut reaches the nominal radius (the fit is tight).
 TEST(SynthCorpus, PegsStayInsideTheirHolePolygons) {
     int fits = 0;
     for (size_t n = 0; n < 80; ++n) {
@@ -473,24 +485,38 @@ TEST(SynthCorpus, PegsStayInsideTheirHolePolygons) {
             const double R = f.r / std::cos(M_PI / f.n);
             std::vector<Eigen::Vector2d> poly;
             for (int k = 0; k < f.n; ++k) poly.emplace_back(R * std::cos(2 * M_PI * k / f.n), R * std::sin(2 * M_PI * k / f.n));
-            int inside_span = 0;
-            double reach = 0;
-            for (const auto& x : world_vertices(peg, peg.final_pose)) {
-                const Vec3 rel = x - f.start;
-                const double s = rel.dot(f.axis);
-                if (s < 1e-6 || s > f.length - 1e-6) continue;
-                ++inside_span;
-                const Eigen::Vector2d q(rel.dot(f.u), rel.dot(w));
-                reach = std::max(reach, q.norm());
-                for (int k = 0; k < f.n; ++k) {
-                    const Eigen::Vector2d a = poly[size_t(k)], b = poly[size_t((k + 1) % f.n)];
-                    const Eigen::Vector2d e = (b - a).normalized();
-                    const double signed_dist = e.x() * (q.y() - a.y()) - e.y() * (q.x() - a.x());  // > 0: inside
-                    ASSERT_GE(signed_dist, -1e-5) << d.assembly.id << " peg " << peg.id << " hole of Part_" << f.hole;
-                }
+            const auto pts = world_vertices(peg, peg.final_pose);
+            double lo = 0, hi = f.length, smin = 1e300, smax = -1e300;  // overlap of peg and hole spans
+            for (const auto& x : pts) {
+                smin = std::min(smin, (x - f.start).dot(f.axis));
+                smax = std::max(smax, (x - f.start).dot(f.axis));
             }
-            EXPECT_GT(inside_span, 0) << d.assembly.id << " peg " << peg.id;
-            if (inside_span > 0) EXPECT_NEAR(reach, f.r, 1e-5) << d.assembly.id << " peg " << peg.id;
+            lo = std::max(lo, smin);
+            hi = std::min(hi, smax);
+            ASSERT_GT(hi - lo, 1e-3) << d.assembly.id << " peg " << peg.id << " does not enter its hole";
+            for (double frac : {0.05, 0.5, 0.95}) {
+                const double plane = lo + frac * (hi - lo);
+                int cuts = 0;
+                double reach = 0;
+                for (const auto& t : peg.mesh->triangles)
+                    for (int e = 0; e < 3; ++e) {
+                        const Vec3 a = pts[t[size_t(e)]] - f.start, b = pts[t[size_t((e + 1) % 3)]] - f.start;
+                        const double sa = a.dot(f.axis) - plane, sb = b.dot(f.axis) - plane;
+                        if ((sa < 0) == (sb < 0)) continue;
+                        const Vec3 x = a + (sa / (sa - sb)) * (b - a);
+                        const Eigen::Vector2d q(x.dot(f.u), x.dot(w));
+                        ++cuts;
+                        reach = std::max(reach, q.norm());
+                        for (int k = 0; k < f.n; ++k) {
+                            const Eigen::Vector2d p0 = poly[size_t(k)], p1 = poly[size_t((k + 1) % f.n)];
+                            const Eigen::Vector2d u = (p1 - p0).normalized();
+                            const double inside = u.x() * (q.y() - p0.y()) - u.y() * (q.x() - p0.x());
+                            ASSERT_GE(inside, -1e-5) << d.assembly.id << " peg " << peg.id << " hole of Part_" << f.hole;
+                        }
+                    }
+                ASSERT_GT(cuts, 0) << d.assembly.id << " peg " << peg.id << " does not cross its hole";
+                EXPECT_NEAR(reach, f.r, 1e-5) << d.assembly.id << " peg " << peg.id;
+            }
             ++fits;
         }
     }
@@ -543,34 +569,54 @@ std::vector<Vec3> inner_samples(const std::vector<Vec3>& v, const Mesh& m, doubl
 }
 }  // namespace
 
+// "" when every part of `order` slides out along +v past the base and the parts before
+// it (at final poses), else which part is blocked by which.
+std::string slide_out_blocker(const SynthDetail& d, const std::vector<std::string>& order) {
+    const Assembly& a = d.assembly;
+    std::vector<std::vector<Vec3>> fin;
+    std::vector<Aabb> box;
+    for (const auto& p : a.parts) {
+        fin.push_back(world_vertices(p, p.final_pose));
+        box.push_back(box_of(fin.back()));
+    }
+    std::vector<int> placed = {a.base_index()};
+    for (const auto& id : order) {
+        const int i = a.part_index(id);
+        const Vec3 v = d.parts[size_t(i)].insertion;
+        const auto a_in = inner_samples(fin[size_t(i)], *a.parts[size_t(i)].mesh, 0.005);
+        for (int q : placed) {
+            bool hit = false;
+            for (const auto& x : inner_samples(fin[size_t(q)], *a.parts[size_t(q)].mesh, 0.005))
+                if ((hit = ray_hits(fin[size_t(i)], *a.parts[size_t(i)].mesh, box[size_t(i)], x, -v))) break;
+            for (size_t k = 0; !hit && k < a_in.size(); ++k)
+                hit = ray_hits(fin[size_t(q)], *a.parts[size_t(q)].mesh, box[size_t(q)], a_in[k], v);
+            if (hit) return a.id + " " + id + " (" + d.parts[size_t(i)].role + ") blocked by Part_" + std::to_string(q);
+        }
+        placed.push_back(i);
+    }
+    return "";
+}
+
 TEST(SynthCorpus, GroundTruthPartsSlideOutPastThePlacedSet) {
     std::map<std::string, int> per_template;
+    int controls = 0;
     for (const auto& d : corpus()) {
         if (per_template[d.template_name]++ >= 8) continue;
-        const Assembly& a = d.assembly;
-        std::vector<std::vector<Vec3>> fin;
-        std::vector<Aabb> box;
-        for (const auto& p : a.parts) {
-            fin.push_back(world_vertices(p, p.final_pose));
-            box.push_back(box_of(fin.back()));
+        EXPECT_EQ(slide_out_blocker(d, d.assembly.order), "");
+        // Negative control: with a cover plate and a headed pin, the reversed order makes
+        // the cover leave through the pin heads, and the check must see it.
+        bool cover = false, head = false;
+        for (const auto& p : d.parts) {
+            cover |= p.role == "cover plate";
+            head |= p.role == "headed pin";
         }
-        std::vector<int> placed = {a.base_index()};
-        for (const auto& id : a.order) {
-            const int i = a.part_index(id);
-            const Vec3 v = d.parts[size_t(i)].insertion;
-            const auto a_in = inner_samples(fin[size_t(i)], *a.parts[size_t(i)].mesh, 0.005);
-            for (int q : placed) {
-                const auto b_in = inner_samples(fin[size_t(q)], *a.parts[size_t(q)].mesh, 0.005);
-                for (const auto& x : b_in)
-                    ASSERT_FALSE(ray_hits(fin[size_t(i)], *a.parts[size_t(i)].mesh, box[size_t(i)], x, -v))
-                        << a.id << " " << id << " (" << d.parts[size_t(i)].role << ") blocked by Part_" << q;
-                for (const auto& x : a_in)
-                    ASSERT_FALSE(ray_hits(fin[size_t(q)], *a.parts[size_t(q)].mesh, box[size_t(q)], x, v))
-                        << a.id << " " << id << " (" << d.parts[size_t(i)].role << ") blocked by Part_" << q;
-            }
-            placed.push_back(i);
+        if (cover && head && controls < 3) {
+            ++controls;
+            const std::vector<std::string> reversed(d.assembly.order.rbegin(), d.assembly.order.rend());
+            EXPECT_NE(slide_out_blocker(d, reversed), "") << d.assembly.id;
         }
     }
+    EXPECT_GT(controls, 0);
 }
 
 // ---- options -----------------------------------------------------------------------------------

@@ -14,6 +14,7 @@
 #include "data/embedded_default.hpp"
 #include "report/rewards_writer.hpp"
 #include "score/batch.hpp"
+#include "sweep/sweep_rollout.hpp"
 
 namespace cadmate::cli {
 namespace {
@@ -23,6 +24,7 @@ struct RewardArgs {
     std::string collisions = "off";
     std::string collide_with = "placed";
     std::string device = "auto";
+    std::string sweep = "skip";
     double eps = 0.01;
     double step = -1;  // default: eps
     bool strict = false;
@@ -39,17 +41,12 @@ int run_reward(const RewardArgs& args) {
         spdlog::error("--device cuda: this build has no CUDA kernels yet (the CPU engine scores everything)");
         return kExitFailure;
     }
-    if (args.collisions == "on") {
-        spdlog::error("--collisions on: collision sweeps are not in this build yet; use --collisions off "
-                      "(the output then says \"collisions\": \"off\")");
-        return kExitUsage;
-    }
     spdlog::info("device: cpu ({} requested)", args.device);
 
     BatchOptions opt;
     opt.config = args.reward.resolve();
     opt.threads = args.threads;
-    opt.collisions.on = false;
+    opt.collisions.on = args.collisions == "on";
     opt.collisions.eps = args.eps;
     opt.collisions.step = args.step > 0 ? args.step : args.eps;
     opt.collisions.collide_with = args.collide_with;
@@ -65,7 +62,7 @@ int run_reward(const RewardArgs& args) {
         records = std::move(d.rollouts);
     } else {
         LoadOptions lo;
-        lo.load_meshes = false;  // collisions off: poses are all the scoring needs
+        lo.load_meshes = opt.collisions.on;  // collisions off: poses are all the scoring needs
         dataset = load_dataset(args.dataset, lo);
         for (const auto& w : dataset.warnings) spdlog::warn("{}", w);
         for (const auto& [id, err] : dataset.failed) spdlog::error("assembly {}: {}", id, err);
@@ -73,7 +70,20 @@ int run_reward(const RewardArgs& args) {
     }
     spdlog::info("{} assemblies, {} rollouts ({:.2f} s to load)", dataset.assemblies.size(), records.size(),
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count());
-    spdlog::warn("collisions off: collision_free counts executed turns only; the output says \"collisions\": \"off\"");
+    GeometryCache cache;
+    SweepTotals totals;
+    if (opt.collisions.on) {
+        SweepOptions so;
+        so.eps = opt.collisions.eps;
+        so.step = opt.collisions.step;
+        so.dense = args.sweep == "dense";
+        so.collide_with_all = args.collide_with == "all";
+        opt.sweep = make_sweep_function(cache, so, &totals);
+        spdlog::info("collisions on: eps {}, step {}, collide with {}, {} sweep", so.eps, so.step, args.collide_with,
+                     args.sweep);
+    } else {
+        spdlog::warn("collisions off: collision_free counts executed turns only; the output says \"collisions\": \"off\"");
+    }
 
     ProgressBar bar("reward", records.size());
     opt.progress = [&](size_t done) { bar.update(done); };
@@ -103,11 +113,17 @@ int run_reward(const RewardArgs& args) {
         if (!results[i].ok) spdlog::warn("bad line: {}", results[i].error);
     std::fprintf(stderr,
                  "summary: %zu rollouts (%zu scored, %zu bad lines) | mean reward %.4f | pass rate %.1f%% | "
-                 "format rate %.3f | spatial %.4f | collision-free %.4f (collisions off) | %.0f rollouts/s "
+                 "format rate %.3f | spatial %.4f | collision-free %.4f (collisions %s) | %.0f rollouts/s "
                  "(%d threads, cpu)\n",
                  s.rollouts, s.scored, s.bad, s.mean_reward, 100.0 * s.pass_rate, s.format_rate, s.mean_spatial,
-                 s.mean_collision_free, secs > 0 ? double(s.rollouts) / secs : 0.0,
+                 s.mean_collision_free, opt.collisions.on ? "on" : "off", secs > 0 ? double(s.rollouts) / secs : 0.0,
                  args.threads > 0 ? args.threads : int(std::thread::hardware_concurrency()));
+    if (opt.collisions.on)
+        std::fprintf(stderr, "sweeps: %llu moves, %llu poses on the dense schedule, %llu checked (%.1f%% skipped), %llu pair tests\n",
+                     (unsigned long long)totals.sweeps.load(), (unsigned long long)totals.poses.load(),
+                     (unsigned long long)totals.checked.load(),
+                     totals.poses ? 100.0 * (1.0 - double(totals.checked) / double(totals.poses)) : 0.0,
+                     (unsigned long long)totals.pair_tests.load());
     if (args.strict && s.bad > 0) {
         spdlog::error("--strict: {} bad lines", s.bad);
         return kExitFailure;
@@ -127,6 +143,9 @@ Runner add_reward(CLI::App& app) {
     app.add_option("--collisions", args->collisions, "on|off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
     app.add_option("--collide-with", args->collide_with, "placed|all")
         ->check(CLI::IsMember({"placed", "all"}))
+        ->capture_default_str();
+    app.add_option("--sweep", args->sweep, "skip (conservative advancement) | dense (every pose)")
+        ->check(CLI::IsMember({"skip", "dense"}))
         ->capture_default_str();
     app.add_flag("--strict", args->strict, "Exit 1 when any line is bad");
     app.add_option("--device", args->device, "cpu|cuda|auto")->check(CLI::IsMember({"cpu", "cuda", "auto"}))->capture_default_str();

@@ -71,16 +71,14 @@ std::optional<int64_t> parse_int(std::string_view tok) {
     return v;
 }
 
-void MeshBuilder::add_vertex(double x, double y, double z, const std::string& where) {
+bool MeshBuilder::finite3(float x, float y, float z) { return std::isfinite(x) && std::isfinite(y) && std::isfinite(z); }
+
+void MeshBuilder::bad_vertex(double x, double y, double z, const std::string& where) const {
     // Coordinates are stored as float (core/mesh.hpp): a double beyond float range is as
     // unusable as an infinity.
-    const float fx = static_cast<float>(x), fy = static_cast<float>(y), fz = static_cast<float>(z);
-    if (!std::isfinite(fx) || !std::isfinite(fy) || !std::isfinite(fz)) {
-        throw DataError(file_, where,
-                        "vertex coordinate is not a finite float (" + std::to_string(x) + ", " +
-                            std::to_string(y) + ", " + std::to_string(z) + ")");
-    }
-    mesh_.vertices.emplace_back(fx, fy, fz);
+    throw DataError(file_, where,
+                    "vertex coordinate is not a finite float (" + std::to_string(x) + ", " + std::to_string(y) + ", " +
+                        std::to_string(z) + ")");
 }
 
 void MeshBuilder::add_triangle(uint32_t a, uint32_t b, uint32_t c) {

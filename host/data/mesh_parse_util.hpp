@@ -36,8 +36,15 @@ class MeshBuilder {
 public:
     explicit MeshBuilder(const std::string& file) : file_(file) {}
 
-    // Throws DataError(file, where, ...) when a coordinate is not finite as a float.
-    void add_vertex(double x, double y, double z, const std::string& where);
+    // Throws DataError(file, where(), ...) when a coordinate is not finite as a float; the
+    // location is only formatted then (it costs more than the vertex).
+    template <typename Where>
+    void add_vertex(double x, double y, double z, Where&& where) {
+        const float fx = static_cast<float>(x), fy = static_cast<float>(y), fz = static_cast<float>(z);
+        if (!finite3(fx, fy, fz)) [[unlikely]]
+            bad_vertex(x, y, z, where());
+        mesh_.vertices.emplace_back(fx, fy, fz);
+    }
     void add_vertex_unchecked(float x, float y, float z) { mesh_.vertices.emplace_back(x, y, z); }
     void add_polygon(const uint32_t* idx, size_t n);
     void add_triangle(uint32_t a, uint32_t b, uint32_t c);
@@ -50,6 +57,9 @@ public:
     Mesh finish(MeshLoadInfo* info);
 
 private:
+    static bool finite3(float x, float y, float z);
+    [[noreturn]] void bad_vertex(double x, double y, double z, const std::string& where) const;
+
     const std::string& file_;
     Mesh mesh_;
     size_t degenerate_ = 0;

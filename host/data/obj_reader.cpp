@@ -70,7 +70,7 @@ Prescan prescan(std::string_view bytes, const std::string& file, MeshBuilder& mb
                 if (!v) throw DataError(file, line_where(line_no), "expected a number, got " + quote_token(w[k]));
                 xyz[k] = *v;
             }
-            mb.add_vertex(xyz[0], xyz[1], xyz[2], line_where(line_no));
+            mb.add_vertex(xyz[0], xyz[1], xyz[2], [&] { return line_where(line_no); });
             ps.filtered += "v 0 0 0";  // only counted by tinyobjloader (for relative indices)
         } else if (keyword1 && line[0] == 'f') {
             const size_t n = words(line.substr(2)).size();

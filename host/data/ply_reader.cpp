@@ -126,6 +126,8 @@ public:
         }
         if (plan.is_vertex) mb_.mesh().vertices.reserve(size_t(e.count));
         if (plan.is_face) mb_.mesh().triangles.reserve(size_t(e.count));
+        if (plan.is_vertex && is_plain_float_xyz(plan)) return read_plain_vertices(e);
+        if (plan.is_face && is_plain_face_list(plan)) return read_plain_faces(e);
         for (uint64_t i = 0; i < e.count; ++i) {
             double xyz[3] = {0, 0, 0};
             const size_t start = cur_.offset();
@@ -150,7 +152,7 @@ public:
                 const unsigned char* p = cur_.take(size_t(n) * isz);
                 if (plan.roles[k] == Role::FaceIndices) add_face(e, i, count_at, p, size_t(n), pr.type);
             }
-            if (plan.is_vertex) mb_.add_vertex(xyz[0], xyz[1], xyz[2], where(e, i, start));
+            if (plan.is_vertex) mb_.add_vertex(xyz[0], xyz[1], xyz[2], [&] { return where(e, i, start); });
         }
     }
 
@@ -161,6 +163,54 @@ public:
     }
 
 private:
+    // Fast paths for the layout the real data and write_mesh use (float x, y, z only; a single
+    // list uchar int/uint): same checks, without the per-property dispatch.
+    static bool is_plain_float_xyz(const Plan& p) {
+        const auto& pr = p.elem->props;
+        return pr.size() == 3 && p.roles[0] == Role::X && p.roles[1] == Role::Y && p.roles[2] == Role::Z &&
+               pr[0].type == PlyType::F32 && pr[1].type == PlyType::F32 && pr[2].type == PlyType::F32;
+    }
+    static bool is_plain_face_list(const Plan& p) {
+        const auto& pr = p.elem->props;
+        return pr.size() == 1 && p.roles[0] == Role::FaceIndices && pr[0].count_type == PlyType::U8 &&
+               (pr[0].type == PlyType::I32 || pr[0].type == PlyType::U32);
+    }
+    void read_plain_vertices(const PlyElement& e) {
+        // e.count * 12 bytes are there: read() checked count against the remaining bytes.
+        for (uint64_t i = 0; i < e.count; ++i) {
+            const size_t start = cur_.offset();
+            const unsigned char* p = cur_.take(12);
+            mb_.add_vertex(load_raw<float>(p, be_), load_raw<float>(p + 4, be_), load_raw<float>(p + 8, be_),
+                           [&] { return where(e, i, start); });
+        }
+    }
+    void read_plain_faces(const PlyElement& e) {
+        const bool is_signed = e.props[0].type == PlyType::I32;
+        for (uint64_t i = 0; i < e.count; ++i) {
+            if (!cur_.has(1)) truncated(e, i);
+            const size_t count_at = cur_.offset();
+            const size_t n = *cur_.take(1);
+            if (!cur_.has(4 * n)) fail(e, i, count_at, "list of " + std::to_string(n) + " items runs past the end of the file");
+            const unsigned char* p = cur_.take(4 * n);
+            if (n != 3) {
+                add_face(e, i, count_at, p, n, e.props[0].type);
+                continue;
+            }
+            uint32_t idx[3];
+            for (int k = 0; k < 3; ++k) {
+                const uint32_t u = load_raw<uint32_t>(p + 4 * k, be_);
+                // read as uint32: a negative int32 shows up as >= 2^31
+                if (u >= nverts_ || (is_signed && u > 0x7fffffffu)) {
+                    const int64_t v = is_signed ? int64_t(int32_t(u)) : int64_t(u);
+                    fail(e, i, count_at,
+                         "vertex index " + std::to_string(v) + " out of range (" + std::to_string(nverts_) + " vertices)");
+                }
+                idx[k] = u;
+            }
+            mb_.add_triangle(idx[0], idx[1], idx[2]);
+        }
+    }
+
     std::string where(const PlyElement& e, uint64_t i, size_t off) const {
         return instance_name(e, i) + " (byte offset " + std::to_string(off) + ")";
     }
@@ -238,7 +288,7 @@ public:
                     for (int64_t k2 = 0; k2 < n; ++k2) token(e, i);
                 }
             }
-            if (plan.is_vertex) mb_.add_vertex(xyz[0], xyz[1], xyz[2], line_where(tt_.line()));
+            if (plan.is_vertex) mb_.add_vertex(xyz[0], xyz[1], xyz[2], [&] { return line_where(tt_.line()); });
         }
     }
 

@@ -19,8 +19,8 @@
 // - Fig. 11's short form "Select <|Part_N|>, <|begin_of_action|>" (phrase or comma missing
 //   right before the begin tag) is MissingToAssemble but still executed; other text there
 //   (a misspelt phrase) stops the selection.
-// - An unclosed <description>/<constraint> ends at the next element's open tag; one still
-//   open at the end of the turn is re-read from the first "Select" in its TEXT.
+// - An unclosed <description> ends at <constraint>; an element still open at the end of the
+//   turn is re-read from the first "Select" in its TEXT (a lost </constraint> loses nothing).
 // - A <trajectory> inside a block before its selection is NestedTag; after it, it starts the
 //   next block (the first one is UnclosedTag). Unclosed/inner defects are block errors;
 //   text between blocks is one response-level UnexpectedText per contiguous run.

@@ -228,7 +228,7 @@ ParsedResponse parse_cot_text(std::string_view text) {
                  Quoted{text, first, 40, false, preamble_end});
     while (start != npos) {
         if (r.turns.size() == kMaxTurns) {
-            resp.add(K::TooManyTurns, start, "more than {} turns: the rest of the text is not parsed", kMaxTurns);
+            resp.add_always(K::TooManyTurns, start, "more than {} turns: the rest of the text is not parsed", kMaxTurns);
             if (bad != npos && bad >= start)
                 resp.add(K::InvalidUtf8, bad, "invalid UTF-8 at byte {} (found {}); reported once, the bytes are read as text",
                          bad, Quoted{text, bad, 8});

@@ -35,6 +35,12 @@ public:
         out_.push_back({kind, offset, fmt::format(f, std::forward<A>(args)...)});
     }
 
+    // For the one error that must survive the cap (TooManyTurns: the response was cut).
+    template <class... A>
+    void add_always(ParseErrorKind kind, size_t offset, fmt::format_string<A...> f, A&&... args) {
+        out_.push_back({kind, offset, fmt::format(f, std::forward<A>(args)...)});
+    }
+
     void count_dropped(size_t offset, size_t count) {
         if (count == 0) return;
         if (dropped_ == 0) first_dropped_ = offset;

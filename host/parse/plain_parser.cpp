@@ -117,7 +117,7 @@ ParsedResponse parse_plain(std::string_view text) {
         if (p >= text.size()) break;
         if (tag_at(text, p) == Tag::Traj) {
             if (r.turns.size() == kMaxTurns) {
-                resp.add(K::TooManyTurns, p, "more than {} <trajectory> blocks: the rest of the response is not parsed",
+                resp.add_always(K::TooManyTurns, p, "more than {} <trajectory> blocks: the rest of the response is not parsed",
                          kMaxTurns);
                 break;
             }

@@ -53,6 +53,10 @@ bool select_at(std::string_view s, size_t i) {
 
 namespace {
 
+// Saturation of the exponent: far beyond any input length, so mantissa digits (which
+// shift the magnitude by at most the input size) can never cancel a saturated exponent.
+constexpr long long kExpCap = 1'000'000'000'000'000;
+
 bool continues_number(unsigned char c) { return is_ident(c) || c == '.' || c == '+' || c == '-'; }
 
 // from_chars reports result_out_of_range for both overflow and underflow; the decimal
@@ -103,7 +107,7 @@ NumberScan scan_number(std::string_view s, size_t i) {
         if (k < n && (s[k] == '+' || s[k] == '-')) eneg = s[k++] == '-';
         if (k < n && is_digit(at(k))) {
             while (k < n && is_digit(at(k))) {
-                exp10 = std::min<long long>(exp10 * 10 + (s[k] - '0'), 1'000'000'000);  // saturate
+                exp10 = std::min<long long>(exp10 * 10 + (s[k] - '0'), kExpCap);  // saturate
                 ++k;
             }
             if (eneg) exp10 = -exp10;

@@ -7,32 +7,42 @@ namespace cadmate::synth {
 
 namespace {
 
-struct Member {
-    std::vector<Vec3> pts;  // world vertices at the member's pose in G_t
-    Aabb box;
+// A part at a fixed pose, for the A.2 test: projections use the local vertices against
+// the direction turned into the part's frame, so moving a candidate costs nothing.
+struct Shape {
+    const std::vector<Vec3>* local = nullptr;
+    Mat3 R = Mat3::Identity();
+    Vec3 t = Vec3::Zero();
+    Aabb box;  // world
+
+    Shape(const std::vector<Vec3>& pts, const Mat3& rot, const Vec3& at) : local(&pts), R(rot), t(at) {
+        for (const auto& x : pts) box.extend(R * x + t);
+    }
+    Shape moved(const Vec3& at) const {
+        Shape s = *this;
+        s.box.lo += at - t;
+        s.box.hi += at - t;
+        s.t = at;
+        return s;
+    }
+    void extent(const Vec3& d, double& lo, double& hi) const {
+        const Vec3 dl = R.transpose() * d;
+        double a = 1e300, b = -1e300;
+        for (const auto& x : *local) {
+            const double s = x.dot(dl);
+            a = std::min(a, s);
+            b = std::max(b, s);
+        }
+        const double off = t.dot(d);
+        lo = std::min(lo, a + off);
+        hi = std::max(hi, b + off);
+    }
 };
-
-Member make_member(const std::vector<Vec3>& local, const Mat3& R, const Vec3& t) {
-    Member m;
-    m.pts.reserve(local.size());
-    for (const auto& x : local) {
-        m.pts.push_back(R * x + t);
-        m.box.extend(m.pts.back());
-    }
-    return m;
-}
-
-void extent(const std::vector<Vec3>& pts, const Vec3& d, double& lo, double& hi) {
-    for (const auto& p : pts) {
-        const double s = p.dot(d);
-        lo = std::min(lo, s);
-        hi = std::max(hi, s);
-    }
-}
 
 // A.2: A and B do not overlap iff |cA - cB| > alpha (L_A(d) + L_B(d)), d = (cA - cB)/|.|,
 // centres = bounding-box centres of the vertex sets, L = extent of the projections on d.
-bool separated(const Member& a, const std::vector<const Member*>& b, double alpha) {
+// A relative hair of slack keeps the verdict stable under rounding when re-checked.
+bool separated(const Shape& a, const std::vector<const Shape*>& b, double alpha) {
     Aabb bb;
     for (const auto* m : b) bb.extend(m->box);
     const Vec3 diff = a.box.centre() - bb.centre();
@@ -40,13 +50,13 @@ bool separated(const Member& a, const std::vector<const Member*>& b, double alph
     if (!(dist > 0)) return false;
     const Vec3 d = diff / dist;
     double alo = 1e300, ahi = -1e300, blo = 1e300, bhi = -1e300;
-    extent(a.pts, d, alo, ahi);
-    for (const auto* m : b) extent(m->pts, d, blo, bhi);
-    return dist > alpha * ((ahi - alo) + (bhi - blo));
+    a.extent(d, alo, ahi);
+    for (const auto* m : b) m->extent(d, blo, bhi);
+    return dist > alpha * ((ahi - alo) + (bhi - blo)) * (1 + 1e-9) + 1e-12;
 }
 
-bool overlaps_g(const Member& a, const std::vector<Member>& g, double alpha) {
-    std::vector<const Member*> all;
+bool overlaps_g(const Shape& a, const std::vector<Shape>& g, double alpha) {
+    std::vector<const Shape*> all;
     for (const auto& m : g) all.push_back(&m);
     if (!separated(a, all, alpha)) return true;
     for (const auto& m : g)
@@ -71,7 +81,7 @@ std::vector<PartPlacement> place_parts(const std::vector<WorldPart>& parts, int 
     std::vector<PartPlacement> out(N);
     for (size_t i = 0; i < N; ++i) out[i].final = out[i].initial = out[i].pre_insertion = pose_of(parts[i].centre);
 
-    std::vector<Member> g = {make_member(local[size_t(base)], Mat3::Identity(), parts[size_t(base)].centre)};
+    std::vector<Shape> g = {Shape(local[size_t(base)], Mat3::Identity(), parts[size_t(base)].centre)};
     std::vector<int> placed = {base};  // at final poses
     for (const int ai : order) {
         const size_t a = size_t(ai);
@@ -86,10 +96,9 @@ std::vector<PartPlacement> place_parts(const std::vector<WorldPart>& parts, int 
         if (!rotate) ang[0] = ang[1] = ang[2] = 0.0;
 
         // 1. A.2 steps along v.
+        const Shape upright(local[a], Mat3::Identity(), tf);
         int k = 0;
-        while (k < opt.max_iter &&
-               overlaps_g(make_member(local[a], Mat3::Identity(), tf + (k * opt.lambda) * v), g, opt.alpha))
-            ++k;
+        while (k < opt.max_iter && overlaps_g(upright.moved(tf + (k * opt.lambda) * v), g, opt.alpha)) ++k;
         // 2. Bounding sphere beyond the placed set along v.
         double h = -1e300;
         for (const int pi : placed)
@@ -104,9 +113,9 @@ std::vector<PartPlacement> place_parts(const std::vector<WorldPart>& parts, int 
         const Vec3 e1 = v.cross(Vec3::Unit(ax)).normalized(), e2 = v.cross(e1);
         const Vec3 t0 = pre + mag * (std::cos(phi) * e1 + std::sin(phi) * e2);
         const Mat3 R = euler_xyz_matrix(ang[0], ang[1], ang[2]);
+        const Shape turned(local[a], R, t0);
         int k2 = 0;
-        while (k2 < opt.fixup_iter && overlaps_g(make_member(local[a], R, t0 + (k2 * opt.lambda) * v), g, opt.alpha))
-            ++k2;
+        while (k2 < opt.fixup_iter && overlaps_g(turned.moved(t0 + (k2 * opt.lambda) * v), g, opt.alpha)) ++k2;
         const Vec3 ti = t0 + (k2 * opt.lambda) * v;
 
         PartPlacement& P = out[a];
@@ -121,7 +130,7 @@ std::vector<PartPlacement> place_parts(const std::vector<WorldPart>& parts, int 
             if (!(std::abs(end[size_t(c)] - P.final[size_t(c)]) <= 1e-12))
                 throw std::logic_error("synth: trajectory does not end at the final pose");
         P.trajectory = {approach, insertion};
-        g.push_back(make_member(local[a], R, ti));
+        g.push_back(turned.moved(ti));
         placed.push_back(ai);
     }
     return out;

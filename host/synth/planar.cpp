@@ -9,7 +9,6 @@ namespace cadmate::synth {
 
 namespace {
 constexpr double kTwoPi = 2.0 * M_PI;
-constexpr double kAngleTol = 1e-11;
 constexpr double kMinTwiceArea = 1e-14;
 }  // namespace
 
@@ -46,70 +45,83 @@ void check_ccw(const std::vector<V2>& pts, const std::vector<Tri>& tris, const c
             throw std::logic_error(std::string("synth: non-positive face triangle in ") + what);
 }
 
+namespace {
+
+// Shape quality of a counter-clockwise triangle: twice its area over the sum of squared
+// edge lengths (scale free, largest for an equilateral one); -1 when not strictly CCW.
+double quality(const V2& a, const V2& b, const V2& c) {
+    const double a2 = orient2d(a, b, c);
+    if (!(a2 > kMinTwiceArea)) return -1.0;
+    return a2 / ((b - a).squaredNorm() + (c - b).squaredNorm() + (a - c).squaredNorm());
+}
+
+// Best strip from (outer[0], inner[j0]) around both loops back to the same pair: a
+// monotone path in the (i, k) grid, each step one triangle; maximises the worst
+// triangle's quality. Empty when every path has a non-CCW triangle.
+std::vector<Tri> best_strip(const std::vector<V2>& pts, const std::vector<uint32_t>& outer,
+                            const std::vector<uint32_t>& inner, size_t j0) {
+    const size_t m = outer.size(), n = inner.size(), W = n + 1;
+    auto O = [&](size_t i) { return outer[i % m]; };
+    auto H = [&](size_t k) { return inner[(j0 + k) % n]; };
+    std::vector<double> best((m + 1) * W, -2.0);
+    std::vector<char> from((m + 1) * W, 0);  // 1: outer step, 2: inner step
+    best[0] = 1e300;
+    for (size_t i = 0; i <= m; ++i)
+        for (size_t k = 0; k <= n; ++k) {
+            double& b = best[i * W + k];
+            if (i > 0 && best[(i - 1) * W + k] > 0) {
+                const double q = quality(pts[O(i - 1)], pts[O(i)], pts[H(k)]);
+                const double v = std::min(best[(i - 1) * W + k], q);
+                if (v > 0 && v > b) {
+                    b = v;
+                    from[i * W + k] = 1;
+                }
+            }
+            if (k > 0 && best[i * W + k - 1] > 0) {
+                const double q = quality(pts[O(i)], pts[H(k)], pts[H(k - 1)]);
+                const double v = std::min(best[i * W + k - 1], q);
+                if (v > 0 && v > b) {
+                    b = v;
+                    from[i * W + k] = 2;
+                }
+            }
+        }
+    std::vector<Tri> out;
+    if (!(best[m * W + n] > 0)) return out;
+    for (size_t i = m, k = n; i > 0 || k > 0;) {
+        if (from[i * W + k] == 1) {
+            out.push_back({O(i - 1), O(i), H(k)});
+            --i;
+        } else {
+            out.push_back({O(i), H(k), H(k - 1)});
+            --k;
+        }
+    }
+    std::reverse(out.begin(), out.end());
+    return out;
+}
+
+}  // namespace
+
 std::vector<Tri> triangulate_ring(const std::vector<V2>& pts, const std::vector<uint32_t>& outer,
                                   const std::vector<uint32_t>& inner, const V2& centre) {
     const size_t m = outer.size(), n = inner.size();
     if (m < 3 || n < 3) throw std::logic_error("synth: ring loops need 3+ vertices");
+    // Start pairing: the inner vertex angularly closest to outer[0] as seen from the centre.
     auto angle = [&](const V2& p) { return std::atan2(p.y() - centre.y(), p.x() - centre.x()); };
-    auto foot = [&](size_t i) {
-        const V2 a = pts[outer[i]], b = pts[outer[(i + 1) % m]];
-        const V2 ab = b - a;
-        const double t = std::clamp((centre - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-        return V2(a + t * ab);
+    const double a0 = angle(pts[outer[0]]);
+    auto gap = [&](size_t j) {
+        const double d = std::abs(std::remainder(angle(pts[inner[j]]) - a0, kTwoPi));
+        return d;
     };
-    const double base = angle(foot(m - 1));
-    // Angle relative to the sweep start, in [0, 2pi); a hair below 2pi counts as 0.
-    auto rel = [&](double a) {
-        double r = std::fmod(a - base, kTwoPi);
-        if (r < 0) r += kTwoPi;
-        if (r > kTwoPi - kAngleTol) r -= kTwoPi;
-        return r;
-    };
-    std::vector<double> phi(m);
-    for (size_t i = 0; i + 1 < m; ++i) {
-        phi[i] = rel(angle(foot(i)));
-        if (i > 0 && phi[i] < phi[i - 1] - 1e-9)
-            throw std::logic_error("synth: outer loop not star-shaped about the ring centre");
+    std::vector<size_t> starts(n);
+    for (size_t j = 0; j < n; ++j) starts[j] = j;
+    std::stable_sort(starts.begin(), starts.end(), [&](size_t x, size_t y) { return gap(x) < gap(y); });
+    for (size_t t = 0; t < std::min<size_t>(n, 8); ++t) {
+        auto tris = best_strip(pts, outer, inner, starts[t]);
+        if (!tris.empty()) return tris;
     }
-    phi[m - 1] = kTwoPi;
-    size_t j0 = 0;
-    for (size_t j = 1; j < n; ++j)
-        if (rel(angle(pts[inner[j]])) < rel(angle(pts[inner[j0]]))) j0 = j;
-    std::vector<double> psi(n + 1);
-    for (size_t k = 0; k < n; ++k) psi[k] = rel(angle(pts[inner[(j0 + k) % n]]));
-    psi[n] = psi[0] + kTwoPi;
-
-    std::vector<Tri> out;
-    out.reserve(m + n);
-    size_t i = 0, k = 0;
-    auto H = [&](size_t kk) { return inner[(j0 + kk) % n]; };
-    while (i < m || k < n) {
-        const bool can_outer = i < m, can_inner = k < n;
-        bool take_inner = !can_outer || (can_inner && psi[k + 1] <= phi[i] + 1e-12);
-        Tri to{}, ti{};
-        double ao = -1, ai = -1;
-        if (can_outer) {
-            to = {outer[i], outer[(i + 1) % m], H(k)};
-            ao = orient2d(pts[to[0]], pts[to[1]], pts[to[2]]);
-        }
-        if (can_inner) {
-            ti = {outer[i % m], H(k + 1), H(k)};
-            ai = orient2d(pts[ti[0]], pts[ti[1]], pts[ti[2]]);
-        }
-        // The sweep rule is the plan; positivity is the law (see header).
-        if (take_inner && !(ai > kMinTwiceArea) && ao > kMinTwiceArea) take_inner = false;
-        if (!take_inner && !(ao > kMinTwiceArea) && ai > kMinTwiceArea) take_inner = true;
-        if (take_inner) {
-            if (!(ai > kMinTwiceArea)) throw std::logic_error("synth: ring triangulation failed");
-            out.push_back(ti);
-            ++k;
-        } else {
-            if (!(ao > kMinTwiceArea)) throw std::logic_error("synth: ring triangulation failed");
-            out.push_back(to);
-            ++i;
-        }
-    }
-    return out;
+    throw std::logic_error("synth: ring triangulation failed");
 }
 
 }  // namespace cadmate::synth

@@ -32,14 +32,15 @@ double polygon_area(double r, int n, bool circumscribed);
 // 2D signed double area of (a, b, c).
 double orient2d(const V2& a, const V2& b, const V2& c);
 
-// Triangulate the ring between `outer` (counter-clockwise, star-shaped about `centre`) and
-// `inner` (counter-clockwise, convex, around `centre`, strictly inside `outer`). Loops are
-// given as vertex ids into `pts`. Outer edge i is consumed when the sweep around `centre`
-// passes the edge's closest point to `centre`; inner vertices are consumed as the sweep
-// passes them (inner first on ties). For a rectangle cell with a hole whose vertices sit
-// on the cell's axes this is the per-quadrant fan: each corner fans its quadrant of the
-// hole, each side makes one triangle with the hole vertex facing it. Output triangles are
-// counter-clockwise; throws std::logic_error when a triangle would not be.
+// Triangulate the ring between `outer` (counter-clockwise, around `centre`) and `inner`
+// (counter-clockwise, inside `outer`), given as vertex ids into `pts`: a strip of m + n
+// triangles walking both loops once, each triangle one outer edge or one inner edge.
+// Among all such strips (dynamic programme over the monotone paths, starting from the
+// inner vertex angularly nearest outer[0], then the next nearest) it returns the one
+// whose worst triangle is best shaped, provided every triangle is counter-clockwise;
+// with the edge pairing that makes it a valid triangulation (header comment). For a
+// rectangle cell around a hole this is the corner/side fan. Throws std::logic_error when
+// no such strip exists (a generator bug: parameters are chosen so one does).
 std::vector<Tri> triangulate_ring(const std::vector<V2>& pts, const std::vector<uint32_t>& outer,
                                   const std::vector<uint32_t>& inner, const V2& centre);
 

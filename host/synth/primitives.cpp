@@ -146,7 +146,7 @@ Solid build_heightfield(const HeightField& hf) {
 }
 
 Solid build_lathe(const std::vector<ProfilePoint>& profile, bool closed, int n) {
-    if (n < 3 || profile.size() < (closed ? 3u : 3u)) throw std::logic_error("synth: bad lathe profile");
+    if (n < 3 || profile.size() < 3) throw std::logic_error("synth: bad lathe profile");
     Solid s;
     struct Ring {
         bool pole;

@@ -46,8 +46,13 @@ size_t part_triangles_at(const PartSpec& spec, int segments) {
 
 // Segment count whose triangle count is closest to `target` (counts grow with segments).
 int segments_for_target(const PartSpec& spec, size_t target) {
-    int lo = 8, hi = 4096;
-    if (part_triangles_at(spec, hi) < target) return hi;
+    // Doubling, then bisection: never tessellates much finer than the answer.
+    int lo = 8, hi = 8;
+    while (part_triangles_at(spec, hi) < target) {
+        if (hi == 4096) return hi;
+        lo = hi + 1;
+        hi = std::min(4096, 2 * hi);
+    }
     while (lo < hi) {  // smallest s with T(s) >= target
         const int mid = lo + (hi - lo) / 2;
         if (part_triangles_at(spec, mid) >= target) hi = mid;

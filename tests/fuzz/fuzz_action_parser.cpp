@@ -5,7 +5,8 @@
 //   - every action has six finite numbers with |x| <= 1e4;
 //   - has_selection implies part_id "Part_<1-9 digits>" and >= 1 action; no selection
 //     implies no part and no actions;
-//   - well_formed iff no errors; at most 33 errors per list, 4096 turns per response;
+//   - well_formed iff no errors; at most 33 errors per turn, 34 per response (the cap's
+//     summary plus TooManyTurns), 4096 turns per response;
 //   - every error offset <= input size; every message non-empty, valid UTF-8, no control
 //     bytes;
 //   - a cot text that is one turn starting at <description> parses as parse_cot_turn does.
@@ -52,8 +53,8 @@ bool valid_utf8(const std::string& s) {
     return true;
 }
 
-void check_errors(const std::vector<ParseError>& errs, size_t n) {
-    check(errs.size() <= 33);
+void check_errors(const std::vector<ParseError>& errs, size_t n, size_t max_errors) {
+    check(errs.size() <= max_errors);
     for (const ParseError& e : errs) {
         check(e.offset <= n);
         check(!e.message.empty());
@@ -79,13 +80,13 @@ void check_turn(const ParsedTurn& t, size_t n) {
     }
     for (const Action& a : t.actions)
         for (double x : a) check(std::isfinite(x) && std::fabs(x) <= 1e4);
-    check_errors(t.errors, n);
+    check_errors(t.errors, n, 33);
 }
 
 void check_response(const ParsedResponse& r, size_t n) {
     check(r.turns.size() <= 4096);
     for (const ParsedTurn& t : r.turns) check_turn(t, n);
-    check_errors(r.errors, n);
+    check_errors(r.errors, n, 34);
 }
 
 bool same(const ParsedTurn& a, const ParsedTurn& b) {

@@ -1,0 +1,324 @@
+#include "sweep/pair_test.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "sweep/planar_region.hpp"
+#include "sweep/surface_queries.hpp"
+
+namespace cadmate {
+namespace {
+
+// One direction of P: the depth of X's surface inside Y, with X's points mapped into Y's
+// frame by (R, t). Accumulates the separation of patches proven outside Y.
+class SurfaceInside {
+public:
+    SurfaceInside(const PartGeometry& X, const PartGeometry& Y, const Mat3& R, const Vec3& t, const PairTolerance& tol)
+        : X_(X), Y_(Y), R_(R), t_(t), tol_(tol) {}
+
+    // true: some surface point of X is deeper than eps - delta inside Y (depth in `depth`).
+    bool run() {
+        if (X_.tri.empty() || Y_.tri.empty()) return false;
+        uint32_t stack[128];
+        int sp = 0;
+        stack[sp++] = 0;
+        while (sp > 0) {
+            const BvhNode& n = X_.bvh.nodes[stack[--sp]];
+            if (n.leaf()) {
+                for (uint32_t i = n.first; i < n.first + n.count; ++i) {
+                    const auto& tr = X_.tri[X_.bvh.prims[i]];
+                    if (triangle(map(X_.v[tr[0]]), map(X_.v[tr[1]]), map(X_.v[tr[2]]), 0)) return true;
+                }
+                continue;
+            }
+            for (uint32_t c = n.first; c < n.first + 2; ++c) {
+                const BvhNode& ch = X_.bvh.nodes[c];
+                const Vec3 lo(ch.lo[0], ch.lo[1], ch.lo[2]), hi(ch.hi[0], ch.hi[1], ch.hi[2]);
+                const Vec3 centre = map(0.5 * (lo + hi));
+                const double rho = 0.5 * (hi - lo).norm();
+                const int verdict = node(centre, rho);
+                if (verdict > 0) return true;
+                if (verdict == 0 && sp < 128) stack[sp++] = c;
+            }
+        }
+        return false;
+    }
+
+    double depth = 0;
+    double separation = 1e300;  // min distance to Y's surface over patches proven outside Y
+    bool contact = false;       // some patch was cleared by an upper bound, not by being outside
+    uint64_t patches = 0;
+
+private:
+    Vec3 map(const Vec3& p) const { return R_ * p + t_; }
+
+    // Ball test for a BVH node (its centre is not necessarily on X's surface).
+    // Returns +1 collide, -1 decided clear, 0 descend.
+    int node(const Vec3& c, double rho) {
+        ++patches;
+        const double reach = rho + tol_.eps + tol_.delta;
+        const ClosestHit hit = closest_point(Y_, c, reach);
+        if (hit.dist > reach) {
+            // The ball is farther than eps + delta from Y's surface: wholly inside or outside.
+            if (inside(Y_, c)) {
+                depth = closest_point(Y_, c).dist - rho;
+                return +1;
+            }
+            separation = std::min(separation, reach - rho);
+            return -1;
+        }
+        const double d = hit.dist;
+        if (d > rho) {
+            if (!inside_given_closest(Y_, c, hit)) {
+                separation = std::min(separation, d - rho);
+                return -1;
+            }
+            if (d - rho > tol_.eps - tol_.delta) {
+                depth = d - rho;
+                return +1;
+            }
+        }
+        if (d + rho < tol_.eps + tol_.delta) {
+            contact = true;
+            return -1;
+        }
+        return 0;
+    }
+
+    // Patch test for a (sub)triangle of X, already in Y's frame; splits by longest-edge bisection.
+    bool triangle(const Vec3& a, const Vec3& b, const Vec3& c, int level) {
+        ++patches;
+        const Vec3 g = (a + b + c) / 3.0;
+        const double rho = std::sqrt(std::max({(a - g).squaredNorm(), (b - g).squaredNorm(), (c - g).squaredNorm()}));
+        const double reach = rho + tol_.eps + tol_.delta;
+        const ClosestHit hit = closest_point(Y_, g, reach);
+        if (hit.dist > reach) {
+            if (inside(Y_, g)) {
+                depth = closest_point(Y_, g).dist;  // g is on X's surface: its depth is exact
+                return true;
+            }
+            separation = std::min(separation, reach - rho);
+            return false;
+        }
+        const double d = hit.dist;
+        const bool g_inside = inside_given_closest(Y_, g, hit);
+        if (d > rho) {
+            // The patch does not reach Y's surface: all of it is on g's side.
+            if (!g_inside) {
+                separation = std::min(separation, d - rho);
+                return false;
+            }
+            if (d > tol_.eps - tol_.delta) {
+                depth = d;
+                return true;
+            }
+        } else if (d > tol_.eps - tol_.delta && g_inside) {
+            depth = d;
+            return true;
+        }
+        {
+            const Vec3 pts[3] = {a, b, c};
+            if (free_space(pts, 3, g, rho)) {
+                contact = true;
+                return false;
+            }
+        }
+        // Upper bounds on the depth of every point of the patch: the ball bound, and the
+        // distance to the single triangle of Y nearest g (convex, so its max is at a vertex).
+        double ub = d + rho;
+        if (ub >= tol_.eps + tol_.delta) {
+            // near_ holds Y's triangles within reach of g (filled by free_space above).
+            const PlanarRegion region = planar_region(Y_, hit.tri, near_);
+            if (region.valid)
+                ub = std::min(ub, std::max({distance_to_region(region, a), distance_to_region(region, b),
+                                            distance_to_region(region, c)}));
+        }
+        if (ub < tol_.eps + tol_.delta) {
+            contact = true;
+            return false;
+        }
+        if (rho < tol_.delta || level > 40) {
+            // Not reached for rho < delta (then d + rho >= eps + delta forces d > rho and a
+            // verdict above); kept as a guard against pathological recursion.
+            contact = true;
+            return false;
+        }
+        // Longest-edge bisection keeps slivers from splitting along their short side.
+        const double ab = (a - b).squaredNorm(), bc = (b - c).squaredNorm(), ca = (c - a).squaredNorm();
+        if (ab >= bc && ab >= ca) {
+            const Vec3 m = 0.5 * (a + b);
+            return triangle(a, m, c, level + 1) || triangle(m, b, c, level + 1);
+        }
+        if (bc >= ca) {
+            const Vec3 m = 0.5 * (b + c);
+            return triangle(b, m, a, level + 1) || triangle(m, c, a, level + 1);
+        }
+        const Vec3 m = 0.5 * (c + a);
+        return triangle(c, m, b, level + 1) || triangle(m, a, b, level + 1);
+    }
+
+    // Free-space certificate: S = Y's triangles within reach of the patch; S' = those with
+    // every patch point on their outer side. C = ball n (outer half-spaces of S') is convex and
+    // holds the patch. If every other triangle of S lies behind some plane of S', no surface of
+    // Y enters C's interior, so C's interior is wholly inside or outside Y; one point of it
+    // outside Y (winding number) proves the whole patch outside: depth 0 everywhere on it.
+    bool free_space(const Vec3* pts, int npts, const Vec3& g, double rho) {
+        constexpr double kTiny = 1e-6;  // float vertex noise on coplanar faces, << delta
+        near_.clear();
+        triangles_within(Y_, g, rho + tol_.eps + tol_.delta, near_);
+        // First the patch's own plane: if Y's nearby surface is all on the patch's front side,
+        // C = ball n (behind the patch) holds no surface of Y; a point just behind decides.
+        if (npts == 3) {
+            const Vec3 np = (pts[1] - pts[0]).cross(pts[2] - pts[0]);
+            if (np.norm() > 0) {
+                const Vec3 n = np.normalized();
+                bool front = true;
+                for (size_t i = 0; i < near_.size() && front; ++i)
+                    for (int k = 0; k < 3 && front; ++k) front = (Y_.v[Y_.tri[near_[i]][k]] - g).dot(n) >= -kTiny;
+                if (front && !inside(Y_, g - 1e-5 * n)) return true;
+            }
+        }
+        facing_.clear();
+        is_facing_.assign(near_.size(), 0);
+        for (size_t i = 0; i < near_.size(); ++i) {
+            const uint32_t t = near_[i];
+            const Vec3& n = Y_.normal[t];
+            if (n.isZero()) continue;
+            const Vec3& p0 = Y_.v[Y_.tri[t][0]];
+            bool facing = true;
+            for (int k = 0; k < npts && facing; ++k) facing = (pts[k] - p0).dot(n) >= -kTiny;
+            if (facing) {
+                facing_.push_back(t);
+                is_facing_[i] = 1;
+            }
+        }
+        if (facing_.empty()) return false;
+        for (size_t i = 0; i < near_.size(); ++i) {
+            const uint32_t t = near_[i];
+            if (is_facing_[i] || Y_.normal[t].isZero()) continue;
+            bool behind_some = false;
+            for (uint32_t f : facing_) {
+                const Vec3& n = Y_.normal[f];
+                const Vec3& p0 = Y_.v[Y_.tri[f][0]];
+                bool behind = true;
+                for (int k = 0; k < 3 && behind; ++k) behind = (Y_.v[Y_.tri[t][k]] - p0).dot(n) <= kTiny;
+                if (behind) {
+                    behind_some = true;
+                    break;
+                }
+            }
+            if (!behind_some) return false;
+        }
+        // A witness point strictly inside C: g itself, or g nudged off a plane it lies on.
+        Vec3 y = g;
+        double slack = 1e300;
+        for (uint32_t f : facing_) slack = std::min(slack, (g - Y_.v[Y_.tri[f][0]]).dot(Y_.normal[f]));
+        if (slack <= 1e-5) {
+            Vec3 nsum = Vec3::Zero();
+            for (uint32_t f : facing_) nsum += Y_.normal[f];
+            if (nsum.norm() < 1e-9) return false;
+            y = g + 1e-5 * nsum.normalized();
+        }
+        for (uint32_t f : facing_)
+            if ((y - Y_.v[Y_.tri[f][0]]).dot(Y_.normal[f]) <= 0) return false;
+        return !inside(Y_, y);
+    }
+
+    std::vector<uint32_t> near_, facing_;
+    std::vector<char> is_facing_;
+    const PartGeometry& X_;
+    const PartGeometry& Y_;
+    Mat3 R_;
+    Vec3 t_;
+    PairTolerance tol_;
+};
+
+// World-frame AABB of a part's local box under T.
+Aabb world_box(const PartGeometry& g, const RigidTransform& T) {
+    Aabb out;
+    for (int c = 0; c < 8; ++c) {
+        const Vec3 corner((c & 1) ? g.box.hi.x() : g.box.lo.x(), (c & 2) ? g.box.hi.y() : g.box.lo.y(),
+                          (c & 4) ? g.box.hi.z() : g.box.lo.z());
+        out.extend(T.apply(corner));
+    }
+    return out;
+}
+
+double box_gap(const Aabb& a, const Aabb& b) {
+    double d2 = 0;
+    for (int k = 0; k < 3; ++k) {
+        const double e = std::max({0.0, a.lo[k] - b.hi[k], b.lo[k] - a.hi[k]});
+        d2 += e * e;
+    }
+    return std::sqrt(d2);
+}
+
+}  // namespace
+
+PairResult test_pair(const PartGeometry& A, const RigidTransform& TA, const PartGeometry& B, const RigidTransform& TB,
+                     const PairTolerance& tol) {
+    PairResult res;
+    const double margin = tol.eps - tol.delta;  // how far surfaces may move into each other and stay clear
+
+    // Broad phase: boxes apart -> the surfaces are at least that far apart.
+    const double gap = box_gap(world_box(A, TA), world_box(B, TB));
+    if (gap > 0) {
+        res.clearance = gap + margin;
+        return res;
+    }
+
+    // A-local -> B-local and back.
+    const Mat3 R_ab = TB.R.transpose() * TA.R;
+    const Vec3 t_ab = TB.R.transpose() * (TA.t - TB.t);
+    const Mat3 R_ba = R_ab.transpose();
+    const Vec3 t_ba = -(R_ba * t_ab);
+
+    // D: deep points of each part, probed inside the other.
+    bool contained = false;
+    auto probe = [&](const PartGeometry& X, const PartGeometry& Y, const Mat3& R, const Vec3& t) {
+        for (const DeepPoint& dp : X.deep) {
+            const Vec3 y = R * dp.p + t;
+            if (!inside(Y, y)) continue;
+            contained = true;
+            const double dy = closest_point(Y, y).dist;
+            const double shared = std::min(dp.depth, dy);
+            if (shared > tol.eps - tol.delta) {
+                res.collide = true;
+                res.depth = std::max(res.depth, shared);
+                return true;
+            }
+        }
+        return false;
+    };
+    if (probe(A, B, R_ab, t_ab) || probe(B, A, R_ba, t_ba)) return res;
+
+    // P, both directions.
+    SurfaceInside a_in_b(A, B, R_ab, t_ab, tol);
+    const bool hit_ab = a_in_b.run();
+    res.patches += a_in_b.patches;
+    if (hit_ab) {
+        res.collide = true;
+        res.depth = a_in_b.depth;
+        return res;
+    }
+    SurfaceInside b_in_a(B, A, R_ba, t_ba, tol);
+    const bool hit_ba = b_in_a.run();
+    res.patches += b_in_a.patches;
+    if (hit_ba) {
+        res.collide = true;
+        res.depth = b_in_a.depth;
+        return res;
+    }
+
+    // Conservative advancement: only when every patch of both surfaces was proven outside the
+    // other part (no contact) and neither part holds the other, the solids are apart by at
+    // least `sep`; moving by less than sep + eps - delta keeps max(P, D) < eps - delta.
+    if (!a_in_b.contact && !b_in_a.contact && !contained) {
+        const double sep = std::min(a_in_b.separation, b_in_a.separation);
+        res.clearance = std::max(0.0, sep) + margin;
+    }
+    return res;
+}
+
+}  // namespace cadmate

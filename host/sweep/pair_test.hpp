@@ -1,0 +1,43 @@
+// The collision test of SPEC 5 for two parts at fixed poses.
+//
+// With d_X the depth inside solid X (0 outside; inside = winding number >= 0.5):
+//   P(A,B) = max(sup_{p in dA} d_B(p), sup_{q in dB} d_A(q)),  D(A,B) = sup_x min(d_A(x), d_B(x)).
+// A and B collide iff max(P, D) > eps. Accuracy contract: reported colliding whenever
+// max(P, D) >= eps + delta, never when max(P, D) <= eps - delta.
+//
+// Method (branch and bound): each part's BVH is walked in the other part's frame; a node or
+// (sub)triangle patch with bounding ball (c, rho) gets a lower bound on the depth of its
+// surface points (the depth at one of its points) and upper bounds (depth(c) + rho; for a
+// triangle also max over its vertices of the distance to the triangle of the other part
+// closest to c, valid because distance to a convex set is convex). A patch is decided when
+// its lower bound exceeds eps - delta (collide) or its upper bound is below eps + delta
+// (clear); otherwise it is split (BVH children, then longest-edge bisection of triangles),
+// which terminates once rho < delta. D is probed at the deep interior points of each part.
+#pragma once
+
+#include "core/pose.hpp"
+#include "sweep/part_geometry.hpp"
+
+namespace cadmate {
+
+struct PairTolerance {
+    double eps = 0.01;
+    double delta = 0.0025;  // <= eps / 4
+};
+
+struct PairResult {
+    bool collide = false;
+    // collide: the depth found (a lower bound of max(P, D), > eps - delta).
+    double depth = 0;
+    // !collide: every rigid motion of A (or B) that moves no point more than `clearance`
+    // keeps max(P, D) < eps - delta (0 when the surfaces are in contact).
+    double clearance = 0;
+    // Work counters (for benchmarks).
+    uint64_t patches = 0;
+};
+
+// A at pose TA, B at pose TB (part-local -> world).
+PairResult test_pair(const PartGeometry& A, const RigidTransform& TA, const PartGeometry& B, const RigidTransform& TB,
+                     const PairTolerance& tol);
+
+}  // namespace cadmate

@@ -1,0 +1,131 @@
+#include "sweep/part_geometry.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <unordered_map>
+
+#include "sweep/surface_queries.hpp"
+
+namespace cadmate {
+namespace {
+
+// Bottom-up winding moments: children before parents (children have larger indices).
+void compute_moments(PartGeometry& g) {
+    const size_t nn = g.bvh.nodes.size();
+    g.moments.assign(nn, WindingMoment{});
+    std::vector<double> area(nn, 0.0);
+    for (size_t k = nn; k-- > 0;) {
+        const BvhNode& n = g.bvh.nodes[k];
+        WindingMoment& m = g.moments[k];
+        m.centroid = Vec3::Zero();
+        m.normal_area = Vec3::Zero();
+        if (n.leaf()) {
+            for (uint32_t i = n.first; i < n.first + n.count; ++i) {
+                const auto& t = g.tri[g.bvh.prims[i]];
+                const Vec3 na = 0.5 * (g.v[t[1]] - g.v[t[0]]).cross(g.v[t[2]] - g.v[t[0]]);
+                const double a = na.norm();
+                m.normal_area += na;
+                m.centroid += a * (g.v[t[0]] + g.v[t[1]] + g.v[t[2]]) / 3.0;
+                area[k] += a;
+            }
+        } else {
+            for (uint32_t c = n.first; c < n.first + 2; ++c) {
+                m.normal_area += g.moments[c].normal_area;
+                m.centroid += area[c] * g.moments[c].centroid;
+                area[k] += area[c];
+            }
+        }
+        if (area[k] > 0) {
+            m.centroid /= area[k];
+        } else {
+            m.centroid = Vec3(0.5 * (n.lo[0] + n.hi[0]), 0.5 * (n.lo[1] + n.hi[1]), 0.5 * (n.lo[2] + n.hi[2]));
+        }
+        // Radius about the centroid: the farthest box corner bounds every vertex below.
+        double r2 = 0;
+        for (int c = 0; c < 8; ++c) {
+            const Vec3 corner((c & 1) ? n.hi[0] : n.lo[0], (c & 2) ? n.hi[1] : n.lo[1], (c & 4) ? n.hi[2] : n.lo[2]);
+            r2 = std::max(r2, (corner - m.centroid).squaredNorm());
+        }
+        m.radius = std::sqrt(r2);
+    }
+}
+
+// A few deep interior points (SPEC 5: enough to catch D > eps where P <= eps): the deepest
+// points of a grid over the box, kept apart from each other.
+void compute_deep_points(PartGeometry& g) {
+    constexpr int kGrid = 14;
+    constexpr size_t kKeep = 8;
+    std::vector<DeepPoint> cand;
+    const Vec3 lo = g.box.lo, size = g.box.size();
+    for (int i = 0; i < kGrid; ++i)
+        for (int j = 0; j < kGrid; ++j)
+            for (int k = 0; k < kGrid; ++k) {
+                const Vec3 p = lo + Vec3((i + 0.5) / kGrid * size.x(), (j + 0.5) / kGrid * size.y(),
+                                         (k + 0.5) / kGrid * size.z());
+                if (!inside(g, p)) continue;
+                cand.push_back({p, closest_point(g, p).dist});
+            }
+    std::sort(cand.begin(), cand.end(), [](const DeepPoint& a, const DeepPoint& b) {
+        if (a.depth != b.depth) return a.depth > b.depth;
+        return std::lexicographical_compare(a.p.data(), a.p.data() + 3, b.p.data(), b.p.data() + 3);
+    });
+    for (const DeepPoint& c : cand) {
+        if (g.deep.size() >= kKeep) break;
+        bool far = true;
+        for (const DeepPoint& d : g.deep)
+            if ((d.p - c.p).norm() < d.depth) far = false;
+        if (far) g.deep.push_back(c);
+    }
+}
+
+}  // namespace
+
+std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
+    auto g = std::make_shared<PartGeometry>();
+    g->v.reserve(mesh.vertices.size());
+    for (const auto& p : mesh.vertices) g->v.push_back(p.cast<double>());
+    g->tri = mesh.triangles;
+    g->normal.reserve(g->tri.size());
+    for (const auto& t : g->tri) {
+        const Vec3 n = (g->v[t[1]] - g->v[t[0]]).cross(g->v[t[2]] - g->v[t[0]]);
+        const double len = n.norm();
+        g->normal.push_back(len > 0 ? Vec3(n / len) : Vec3::Zero());
+    }
+    g->box = mesh_bounds(mesh);
+    {
+        const MeshTopology topo = mesh_topology(mesh);
+        g->closed = topo.closed() && topo.misoriented_edges == 0 && !g->tri.empty();
+        // Pseudo-normals: angle-weighted at vertices, the two faces' sum along edges.
+        g->vertex_normal.assign(g->v.size(), Vec3::Zero());
+        g->edge_normal.assign(3 * g->tri.size(), Vec3::Zero());
+        std::unordered_map<uint64_t, Vec3> edge_sum;
+        for (size_t t = 0; t < g->tri.size(); ++t) {
+            const auto& tr = g->tri[t];
+            for (int k = 0; k < 3; ++k) {
+                const Vec3& p0 = g->v[tr[k]];
+                const Vec3 e1 = g->v[tr[(k + 1) % 3]] - p0, e2 = g->v[tr[(k + 2) % 3]] - p0;
+                const double den = e1.norm() * e2.norm();
+                const double angle = den > 0 ? std::acos(std::clamp(e1.dot(e2) / den, -1.0, 1.0)) : 0.0;
+                g->vertex_normal[tr[k]] += angle * g->normal[t];
+                const uint32_t a = tr[k], b = tr[(k + 1) % 3];
+                // try_emplace with an explicit zero: Eigen vectors are not zeroed by default.
+                edge_sum.try_emplace((uint64_t(std::min(a, b)) << 32) | std::max(a, b), Vec3::Zero())
+                    .first->second += g->normal[t];
+            }
+        }
+        for (size_t t = 0; t < g->tri.size(); ++t)
+            for (int k = 0; k < 3; ++k) {
+                const uint32_t a = g->tri[t][k], b = g->tri[t][(k + 1) % 3];
+                g->edge_normal[3 * t + k] = edge_sum[(uint64_t(std::min(a, b)) << 32) | std::max(a, b)];
+            }
+    }
+    for (const auto& p : g->v) g->radius = std::max(g->radius, p.norm());
+    g->bvh = build_bvh(mesh);
+    if (!g->tri.empty()) {
+        compute_moments(*g);
+        compute_deep_points(*g);
+    }
+    return g;
+}
+
+}  // namespace cadmate

@@ -1,0 +1,44 @@
+// Everything the collision test needs about one part, precomputed once in the part's own
+// frame and shared read-only by every thread: double-precision vertices, the BVH,
+// winding-number moments per BVH node, and a few deep interior points (for the shared
+// depth D of SPEC 5).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "core/mesh.hpp"
+#include "core/pose.hpp"
+#include "sweep/bvh.hpp"
+
+namespace cadmate {
+
+// Per-node moments for the hierarchical generalised winding number (dipole far field).
+struct WindingMoment {
+    Vec3 centroid;       // area-weighted centroid of the node's triangles
+    Vec3 normal_area;    // sum of area-weighted normals (0.5 * (b - a) x (c - a))
+    double radius = 0;   // max distance from centroid to the node's vertices
+};
+
+struct DeepPoint {
+    Vec3 p;              // part-local point inside the part
+    double depth = 0;    // its distance to the part's surface
+};
+
+struct PartGeometry {
+    std::vector<Vec3> v;
+    std::vector<std::array<uint32_t, 3>> tri;
+    std::vector<Vec3> normal;            // unit outward normal per triangle (zero if degenerate)
+    std::vector<Vec3> vertex_normal;     // angle-weighted pseudo-normal per vertex
+    std::vector<Vec3> edge_normal;       // per triangle edge (3 t + k: edge k -> k+1): sum of both faces' normals
+    bool closed = false;                 // watertight and consistently oriented: inside-ness by pseudo-normals
+    Bvh bvh;
+    std::vector<WindingMoment> moments;  // parallel to bvh.nodes
+    std::vector<DeepPoint> deep;         // deepest first
+    Aabb box;                            // local bounding box
+    double radius = 0;                   // max |v| (the local origin is the bbox centre)
+};
+
+std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh);
+
+}  // namespace cadmate

@@ -1,0 +1,125 @@
+#include "sweep/sweep.hpp"
+
+#include <cmath>
+
+namespace cadmate {
+
+double action_displacement_bound(const Action& a, double radius) {
+    // Point displacement <= |dt| + theta * |x|, and the rotation angle between the start and
+    // end of an Euler-linear action is at most |drx| + |dry| + |drz| (one factor at a time).
+    const double dt = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    return dt + (std::abs(a[3]) + std::abs(a[4]) + std::abs(a[5])) * radius;
+}
+
+std::shared_ptr<const AssemblyGeometry> GeometryCache::get(const Assembly& a) {
+    std::shared_ptr<Entry> e;
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        auto& slot = entries_[a.id];
+        if (!slot) slot = std::make_shared<Entry>();
+        e = slot;
+    }
+    std::call_once(e->once, [&] {
+        auto g = std::make_shared<AssemblyGeometry>();
+        std::unordered_map<const Mesh*, std::shared_ptr<const PartGeometry>> shared;  // parts sharing a mesh
+        for (const Part& p : a.parts) {
+            if (!p.mesh) {
+                g->push_back(nullptr);
+                continue;
+            }
+            auto& s = shared[p.mesh.get()];
+            if (!s) s = build_part_geometry(*p.mesh);
+            g->push_back(s);
+        }
+        e->geometry = std::move(g);
+    });
+    return e->geometry;
+}
+
+TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const ExecutedMove& mv, const SweepOptions& opt,
+                         SweepStats* stats) {
+    TurnCollision out;
+    SweepStats local;
+    const PartGeometry* moving = g[mv.part].get();
+    if (!moving) return out;
+
+    // The parts to check against, at their poses when the move starts.
+    struct Other {
+        int part;
+        const PartGeometry* geom;
+        RigidTransform T;
+        double budget = -1;  // displacement still proven safe; < 0 forces a test
+    };
+    std::vector<Other> others;
+    for (size_t j = 0; j < a.parts.size(); ++j) {
+        if (int(j) == mv.part || !g[j]) continue;
+        if (!opt.collide_with_all && !mv.placed[j]) continue;
+        others.push_back({int(j), g[j].get(), pose_transform(mv.world[j])});
+    }
+
+    PairTolerance tol;
+    tol.eps = opt.eps;
+    tol.delta = opt.eps / 4;
+
+    // Tests every pair at one pose; the contact is the lowest-index colliding part, so a
+    // skipping sweep and a dense one report the same contact at the same pose.
+    auto full_test = [&](const RigidTransform& T, size_t action, double s) {
+        for (Other& o : others) {
+            const PairResult r = test_pair(*moving, T, *o.geom, o.T, tol);
+            ++local.pair_tests;
+            local.patches += r.patches;
+            if (r.collide) {
+                out.collided = true;
+                out.contact = Contact{action, s, a.parts[o.part].id, r.depth};
+                return true;
+            }
+            o.budget = r.clearance;
+        }
+        return false;
+    };
+
+    Pose start = mv.start;
+    bool first_pose = true;
+    for (size_t ai = 0; ai < mv.actions.size() && !out.collided; ++ai) {
+        const Action& act = mv.actions[ai];
+        const double bound = action_displacement_bound(act, moving->radius);
+        const size_t n = std::max<size_t>(1, size_t(std::ceil(bound / opt.step)));
+        const double per_step = bound / double(n);
+        for (size_t k = first_pose ? 0 : 1; k <= n; ++k) {
+            ++local.poses;
+            const double s = double(k) / double(n);
+            if (k > 0)
+                for (Other& o : others) o.budget -= per_step;
+            bool need = opt.dense || first_pose;
+            for (const Other& o : others) need = need || !(o.budget > 0);
+            first_pose = false;
+            if (!need) continue;
+            ++local.checked;
+            const RigidTransform T = pose_transform(lerp_action(start, act, s));
+            bool hit = false;
+            if (opt.dense) {
+                hit = full_test(T, ai, s);
+            } else {
+                for (Other& o : others) {
+                    if (o.budget > 0) continue;
+                    const PairResult r = test_pair(*moving, T, *o.geom, o.T, tol);
+                    ++local.pair_tests;
+                    local.patches += r.patches;
+                    if (r.collide) {
+                        hit = true;
+                        break;
+                    }
+                    o.budget = r.clearance;
+                }
+                // A hit: re-test every pair at this pose to name the same contact as dense.
+                if (hit) hit = full_test(T, ai, s);
+            }
+            if (hit) break;
+        }
+        start = add(start, act);
+    }
+    if (stats) stats->add(local);
+    return out;
+}
+
+}  // namespace cadmate

@@ -1,0 +1,64 @@
+// Trajectory sweeps of SPEC 5: check the moving part against the placed parts at poses along
+// every action so that no point moves more than `step` between consecutive checked poses
+// (end poses included). The default skips poses proven clear by conservative advancement
+// (PairResult::clearance); `dense` checks every pose. Both give identical results.
+#pragma once
+
+#include <memory>
+#include <mutex>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "data/assembly.hpp"
+#include "execute/execute.hpp"
+#include "score/rewards.hpp"
+#include "sweep/pair_test.hpp"
+
+namespace cadmate {
+
+struct SweepOptions {
+    double eps = 0.01;
+    double step = 0.01;
+    bool dense = false;
+    bool collide_with_all = false;  // SPEC 4 option: unplaced parts at their current (initial) poses too
+};
+
+struct SweepStats {
+    uint64_t poses = 0;    // poses on the dense schedule
+    uint64_t checked = 0;  // poses actually tested
+    uint64_t pair_tests = 0;
+    uint64_t patches = 0;
+    void add(const SweepStats& o) {
+        poses += o.poses;
+        checked += o.checked;
+        pair_tests += o.pair_tests;
+        patches += o.patches;
+    }
+};
+
+using AssemblyGeometry = std::vector<std::shared_ptr<const PartGeometry>>;  // parallel to Assembly::parts
+
+// Geometry per assembly id, built on first use; safe to share across threads.
+class GeometryCache {
+public:
+    std::shared_ptr<const AssemblyGeometry> get(const Assembly& a);
+
+private:
+    struct Entry {
+        std::once_flag once;
+        std::shared_ptr<const AssemblyGeometry> geometry;
+    };
+    std::mutex mutex_;
+    std::unordered_map<std::string, std::shared_ptr<Entry>> entries_;
+};
+
+// Sweeps one executed move.
+TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const ExecutedMove& move,
+                         const SweepOptions& opt, SweepStats* stats = nullptr);
+
+// Largest displacement of any point of a part with bounding radius `radius` along action
+// `a` (for s in [0, 1]): |dt| + (|drx| + |dry| + |drz|) * radius.
+double action_displacement_bound(const Action& a, double radius);
+
+}  // namespace cadmate

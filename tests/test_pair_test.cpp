@@ -1,0 +1,323 @@
+// The engine's pair test (host/sweep/pair_test.hpp) against closed forms and against the
+// brute-force reference (tests/collision_reference.hpp). SPEC 5 contract: collide whenever
+// max(P, D) >= eps + delta, never when max(P, D) <= eps - delta (eps = 0.01, delta = eps / 4).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <sstream>
+#include <string>
+
+#include "collision_reference.hpp"
+#include "core/rng.hpp"
+#include "mesh_builders.hpp"
+#include "sweep/pair_test.hpp"
+
+using namespace cadmate;
+using namespace cadmate::test_meshes;
+
+namespace {
+
+const PairTolerance kTol;  // eps 0.01, delta 0.0025
+const double kEps = kTol.eps, kDelta = kTol.delta;
+const double kMargin = kEps - kDelta;  // at or below: must be clear
+const double kHair = 1e-6;             // float32 vertices; far below delta
+const Pose kOrigin{0, 0, 0, 0, 0, 0};
+
+struct Shape {
+    std::string name;
+    Mesh mesh;
+    std::shared_ptr<const PartGeometry> geom;
+};
+
+Shape shape(std::string name, Mesh mesh) {
+    auto g = build_part_geometry(mesh);
+    return {std::move(name), std::move(mesh), std::move(g)};
+}
+
+Pose at(double x, double y, double z, double rx = 0, double ry = 0, double rz = 0) { return {x, y, z, rx, ry, rz}; }
+
+std::string str(const Pose& p) {
+    std::ostringstream o;
+    o.precision(17);
+    o << "[" << p[0] << ", " << p[1] << ", " << p[2] << ", " << p[3] << ", " << p[4] << ", " << p[5] << "]";
+    return o.str();
+}
+
+// Pose of G * pose_transform(p) (XYZ Euler: R = Rz Ry Rx), to move a whole configuration rigidly.
+Pose compose(const RigidTransform& G, const Pose& p) {
+    const RigidTransform T = pose_transform(p);
+    const Mat3 R = G.R * T.R;
+    const Vec3 t = G.R * T.t + G.t;
+    const double ry = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+    return {t.x(), t.y(), t.z(), std::atan2(R(2, 1), R(2, 2)), ry, std::atan2(R(1, 0), R(0, 0))};
+}
+
+PairResult engine(const Shape& A, const Pose& pa, const Shape& B, const Pose& pb) {
+    return test_pair(*A.geom, pose_transform(pa), *B.geom, pose_transform(pb), kTol);
+}
+
+ref::Measures reference(const Shape& A, const Pose& pa, const Shape& B, const Pose& pb, double h = 0.004) {
+    return ref::measure(ref::place(A.mesh, pa), ref::place(B.mesh, pb), {h, h});
+}
+
+std::string describe(const Shape& A, const Pose& pa, const Shape& B, const Pose& pb) {
+    return A.name + " at " + str(pa) + " vs " + B.name + " at " + str(pb);
+}
+
+// The engine's verdict for both argument orders, and (when colliding) its depth is a lower
+// bound of the true max(P, D), here given as `true_upper`.
+void expect_verdict(bool collide, const Shape& A, const Pose& pa, const Shape& B, const Pose& pb,
+                    double true_upper = 1e300) {
+    for (int order = 0; order < 2; ++order) {
+        const PairResult r = order == 0 ? engine(A, pa, B, pb) : engine(B, pb, A, pa);
+        const std::string what = (order == 0 ? describe(A, pa, B, pb) : describe(B, pb, A, pa));
+        EXPECT_EQ(r.collide, collide) << what << " depth " << r.depth << " clearance " << r.clearance;
+        if (r.collide) {
+            EXPECT_GT(r.depth, kMargin) << what;
+            EXPECT_LE(r.depth, true_upper + kHair) << what;
+        } else {
+            EXPECT_GE(r.clearance, 0.0) << what;
+        }
+    }
+}
+
+const Shape& unit_cube() {
+    static const Shape s = shape("cube(1)", cube(1));
+    return s;
+}
+
+// Tight fit of SPEC 5: peg of radius r, 24 segments inscribed, in a 40-segment circumscribed
+// hole of the same radius r through a 2 x 2 x 0.4 plate. The peg's polygon lies inside the
+// circle, the hole's contains it: no contact deeper than 0 anywhere.
+constexpr double kPegR = 0.3;
+const Shape& peg() {
+    static const Shape s = shape("peg(r 0.3, h 0.8, 24 inscribed)", cylinder(kPegR, 0.8, 24, Polygon::Inscribed));
+    return s;
+}
+const Shape& plate() {
+    static const Shape s = shape("plate(2 x 2 x 0.4, hole r 0.3, 40 circumscribed)", plate_with_hole(2, 0.4, kPegR, 40));
+    return s;
+}
+
+}  // namespace
+
+// Unit boxes overlapping by o along x: P = o, D = o / 2 (see test_collision_reference.cpp).
+TEST(PairTest, BoxesOverlappingByHalfEpsDoNotCollide) {
+    const Pose pb = at(1 - 0.5 * kEps, 0, 0);
+    expect_verdict(false, unit_cube(), kOrigin, unit_cube(), pb);
+    EXPECT_LE(reference(unit_cube(), kOrigin, unit_cube(), pb).hi(), kMargin);
+}
+
+TEST(PairTest, BoxesOverlappingByTwoEpsCollide) {
+    const Pose pb = at(1 - 2 * kEps, 0, 0);
+    expect_verdict(true, unit_cube(), kOrigin, unit_cube(), pb, 2 * kEps);
+    EXPECT_GE(reference(unit_cube(), kOrigin, unit_cube(), pb).lo(), kEps + kDelta);
+}
+
+// Flush faces: P = D = 0 (every surface point is at most on the other's surface).
+TEST(PairTest, FlushFacesDoNotCollide) {
+    expect_verdict(false, unit_cube(), kOrigin, unit_cube(), at(1, 0, 0));
+    expect_verdict(false, unit_cube(), kOrigin, unit_cube(), at(0.3, -0.2, 1));  // offset, partial face overlap
+    const Shape small = shape("box(0.4, 0.3, 0.2)", box(0.4, 0.3, 0.2));
+    const Shape big = shape("box(3, 2, 1)", box(3, 2, 1));
+    expect_verdict(false, small, at(0.5, 0.2, 0.6), big, kOrigin);  // resting on the top face
+    // The same configuration moved rigidly anywhere stays flush.
+    const RigidTransform G = pose_transform(at(1.3, -0.7, 2.1, 0.4, -1.1, 2.5));
+    expect_verdict(false, small, compose(G, at(0.5, 0.2, 0.6)), big, compose(G, kOrigin));
+    expect_verdict(false, unit_cube(), compose(G, kOrigin), unit_cube(), compose(G, at(1, 0, 0)));
+    // In contact, the clearance promise caps it at eps - delta (pushing A into B by it must
+    // leave P below eps - delta).
+    const PairResult r = engine(unit_cube(), kOrigin, unit_cube(), at(1, 0, 0));
+    EXPECT_LE(r.clearance, kMargin + kHair);
+}
+
+TEST(PairTest, TightPegInHoleDoesNotCollide) {
+    expect_verdict(false, peg(), kOrigin, plate(), kOrigin);
+    expect_verdict(false, peg(), at(0, 0, 0.45), plate(), kOrigin);  // half inserted
+    const RigidTransform G = pose_transform(at(-0.4, 0.9, 0.2, 0.3, -0.5, 1.1));
+    expect_verdict(false, peg(), compose(G, kOrigin), plate(), compose(G, kOrigin));
+    const ref::Measures m = reference(peg(), kOrigin, plate(), kOrigin, 0.01);
+    EXPECT_LE(m.hi(), kMargin);
+}
+
+// The peg shifted by 3 eps along x: its vertical edge at angle 0, x = 0.33, is
+// 0.33 - r / cos(pi / 40) = 0.029073 from the hole's vertex at angle 0 (the nearest point of
+// the hole wall), so P >= 0.029073; by symmetry the 45-degree shift (both polygons have a
+// vertex at 45 degrees) is the same. The y shift goes along no vertex of the hole but still
+// pushes a peg vertex ~0.029 into the wall.
+TEST(PairTest, TightPegShiftedSidewaysByThreeEpsCollides) {
+    const double s = 3 * kEps;
+    const double p_lower = 0.33 - kPegR / std::cos(M_PI / 40);
+    const ref::Measures m = reference(peg(), at(s, 0, 0), plate(), kOrigin, 0.005);
+    EXPECT_GE(m.lo(), kEps + kDelta);
+    EXPECT_GE(m.hi(), p_lower - kHair);
+    expect_verdict(true, peg(), at(s, 0, 0), plate(), kOrigin, m.hi());
+    expect_verdict(true, peg(), at(0, s, 0), plate(), kOrigin);
+    expect_verdict(true, peg(), at(s * std::sqrt(0.5), s * std::sqrt(0.5), 0.1), plate(), kOrigin);
+}
+
+// A 2 x 2 x 0.012 plate pierced by a rod of radius 0.2: the rod's surface is at most 0.006
+// deep in the plate and D <= 0.006, but the plate's faces run through the rod (the plate's
+// top-face point on the axis is ~0.196 from the rod's side): only P(plate in rod) decides.
+TEST(PairTest, ThinPlatePiercedByRodCollides) {
+    const Shape thin = shape("box(2, 2, 0.012)", box(2, 2, 0.012));
+    const Shape rod = shape("rod(r 0.2, h 1, 16 inscribed)", cylinder(0.2, 1, 16, Polygon::Inscribed));
+    expect_verdict(true, rod, kOrigin, thin, kOrigin, 0.2);
+    expect_verdict(true, rod, at(0.3, -0.4, 0.1, 0.5, 0.2, 0), thin, kOrigin, 0.2);
+    const ref::Measures one_way = ref::surface_penetration(ref::place(rod.mesh, kOrigin), ref::place(thin.mesh, kOrigin), {0.004, 0.004});
+    EXPECT_LE(one_way.P, 0.006 + kHair);  // the rod's surface alone would not collide
+}
+
+TEST(PairTest, PartInsideAnotherCollides) {
+    const Shape small = shape("cube(0.3)", cube(0.3));
+    const Shape big = shape("cube(2)", cube(2));
+    expect_verdict(true, small, at(0.3, -0.2, 0.1, 0.2, 0.3, 0.4), big, kOrigin, 1.0);
+    // Tucked inside with every face 0.005 from the outer one: P = 0.005, D = 0.495.
+    const Shape tucked = shape("cube(0.99)", cube(0.99));
+    expect_verdict(true, tucked, kOrigin, unit_cube(), kOrigin, 0.495);
+}
+
+// Identical parts placed on each other: coincident surfaces (P = 0), D = the largest ball.
+TEST(PairTest, IdenticalPartsPlacedOnEachOtherCollide) {
+    const Pose p = at(0.2, 0.4, -0.3, 0.7, -0.2, 0.1);
+    expect_verdict(true, unit_cube(), p, unit_cube(), p, 0.5);
+    expect_verdict(true, peg(), p, peg(), p, kPegR);
+    expect_verdict(true, plate(), p, plate(), p, 0.2);
+    // Shifted by half eps: P = 0.005 (the end faces), D = 0.4975 (the shared box).
+    expect_verdict(true, unit_cube(), kOrigin, unit_cube(), at(0.5 * kEps, 0, 0), 0.5);
+}
+
+// A unit cube rotated 45 degrees about x, its lower edge o below the top face of a box:
+// P = o, D = o (sqrt 2 - 1) (test_collision_reference.cpp).
+TEST(PairTest, RotatedEdgeIntoFace) {
+    const Shape slab = shape("box(3, 3, 1)", box(3, 3, 1));
+    const RigidTransform G = pose_transform(at(0.5, 1, -2, -0.6, 0.9, 0.3));
+    for (double o : {0.5 * kEps, 2 * kEps}) {
+        const Pose pa = at(0, 0, std::sqrt(0.5) - o, M_PI / 4, 0, 0), pb = at(0.2, 0.1, -0.5);
+        expect_verdict(o > kEps, unit_cube(), pa, slab, pb, o);
+        expect_verdict(o > kEps, unit_cube(), compose(G, pa), slab, compose(G, pb), o);
+    }
+}
+
+// Boxes apart by a gap g: clear, and the clearance promise holds: no point of A moving more
+// than the clearance may bring max(P, D) to eps - delta, so pushing A straight at B shows
+// clearance <= g + eps - delta; and pushing (or turning) A by the clearance minus a hair
+// stays clear for the engine and the reference.
+TEST(PairTest, GapGivesAnHonestClearance) {
+    struct Case {
+        const char* what;
+        Shape a, b;
+        Pose pa, pb;
+        Vec3 towards;  // unit direction from A to B
+        double gap;
+    };
+    const double g = 0.1;
+    const double d = (1 + g) / std::sqrt(2.0);  // two diamonds (cubes turned 45 deg about z) facing along (1, 1)
+    const std::vector<Case> cases = {
+        {"boxes along x", unit_cube(), unit_cube(), kOrigin, at(1 + g, 0.2, -0.1), Vec3::UnitX(), g},
+        {"diamonds (boxes overlap, solids apart)", unit_cube(), unit_cube(), at(0, 0, 0, 0, 0, M_PI / 4),
+         at(d, d, 0.3, 0, 0, M_PI / 4), Vec3(1, 1, 0).normalized(), g},
+        {"edge above a face", unit_cube(), shape("box(3, 3, 1)", box(3, 3, 1)), at(0, 0, std::sqrt(0.5) + g, M_PI / 4, 0, 0),
+         at(0, 0, -0.5), -Vec3::UnitZ(), g},
+    };
+    for (const Case& c : cases) {
+        SCOPED_TRACE(c.what);
+        const PairResult r = engine(c.a, c.pa, c.b, c.pb);
+        ASSERT_FALSE(r.collide);
+        EXPECT_LE(r.clearance, c.gap + kMargin + kHair);
+        // Not a contract, but a clearance far below the gap would make conservative
+        // advancement useless.
+        EXPECT_GE(r.clearance, 0.5 * c.gap);
+        const double move = r.clearance - kHair;
+        Pose pushed = c.pa;
+        for (int k = 0; k < 3; ++k) pushed[k] += move * c.towards[k];
+        EXPECT_FALSE(engine(c.a, pushed, c.b, c.pb).collide) << describe(c.a, pushed, c.b, c.pb);
+        EXPECT_LT(reference(c.a, pushed, c.b, c.pb, 0.004).lo(), kMargin) << describe(c.a, pushed, c.b, c.pb);
+        // A turn about A's centre moves no point more than angle * radius.
+        const double radius = c.a.geom->radius;
+        Pose turned = c.pa;
+        turned[3] += move / radius;
+        EXPECT_FALSE(engine(c.a, turned, c.b, c.pb).collide) << describe(c.a, turned, c.b, c.pb);
+    }
+}
+
+// Random pairs near contact against the reference. A is placed anywhere; u is the outward
+// normal of a random triangle of A (a supporting plane: the shapes are convex); B, turned
+// at random (or like A, for face-on contacts), has its lowest feature along u put on a
+// random point of that triangle, then pushed o along -u, o uniform in [-5 eps, 5 eps].
+TEST(PairTest, RandomPairsNearContactAgreeWithReference) {
+    const std::vector<Shape> shapes = {
+        shape("cube(1)", cube(1)),
+        shape("box(1.5, 0.7, 0.5)", box(1.5, 0.7, 0.5)),
+        shape("box(3, 0.5, 0.6)", box(3, 0.5, 0.6)),
+        shape("cube(0.5)", cube(0.5)),
+        shape("cylinder(0.4, 1.2, 16 inscribed)", cylinder(0.4, 1.2, 16, Polygon::Inscribed)),
+        shape("cylinder(0.6, 0.5, 12 circumscribed)", cylinder(0.6, 0.5, 12, Polygon::Circumscribed)),
+    };
+    Rng rng(20240611);
+    const int kPairs = 300;
+    int collide = 0, clear = 0, ambiguous = 0, clear_overlapping = 0, disagreements = 0;
+    for (int trial = 0; trial < kPairs; ++trial) {
+        const Shape& A = shapes[rng.next() % shapes.size()];
+        const Shape& B = shapes[rng.next() % shapes.size()];
+        Pose pa;
+        for (int k = 0; k < 3; ++k) pa[k] = rng.uniform(-1, 1);
+        for (int k = 3; k < 6; ++k) pa[k] = rng.uniform(-M_PI, M_PI);
+        Pose pb = pa;
+        if (rng.uniform() < 0.7)
+            for (int k = 3; k < 6; ++k) pb[k] = rng.uniform(-M_PI, M_PI);
+        const ref::PlacedMesh a_world = ref::place(A.mesh, pa);
+        const auto& t = A.mesh.triangles[rng.next() % A.mesh.triangles.size()];
+        const Vec3 v0 = a_world.v[t[0]], v1 = a_world.v[t[1]], v2 = a_world.v[t[2]];
+        const Vec3 u = (v1 - v0).cross(v2 - v0).normalized();
+        double w0 = rng.uniform(), w1 = rng.uniform();
+        if (w0 + w1 > 1) w0 = 1 - w0, w1 = 1 - w1;
+        const Vec3 target = v0 + w0 * (v1 - v0) + w1 * (v2 - v0);
+        // B's lowest feature along u, B centred at the origin.
+        const ref::PlacedMesh b0 = ref::place(B.mesh, {0, 0, 0, pb[3], pb[4], pb[5]});
+        double lowest = 1e300;
+        for (const Vec3& w : b0.v) lowest = std::min(lowest, w.dot(u));
+        Vec3 feature = Vec3::Zero();
+        int count = 0;
+        for (const Vec3& w : b0.v)
+            if (w.dot(u) < lowest + 1e-6) feature += w, ++count;
+        feature /= count;
+        const double o = rng.uniform(-5 * kEps, 5 * kEps);
+        const Vec3 cb = target - feature - o * u;
+        for (int k = 0; k < 3; ++k) pb[k] = cb[k];
+
+        const ref::Measures m = ref::measure(a_world, ref::place(B.mesh, pb), {0.003, 0.003});
+        const PairResult r = engine(A, pa, B, pb);
+        const bool must_collide = m.lo() >= kEps + kDelta, must_clear = m.hi() <= kMargin;
+        collide += must_collide;
+        clear += must_clear;
+        ambiguous += !must_collide && !must_clear;
+        clear_overlapping += must_clear && m.lo() > 0;
+        const bool wrong = (must_collide && !r.collide) || (must_clear && r.collide) ||
+                           (r.collide && r.depth > m.hi() + kHair);  // the depth is a lower bound
+        if (wrong) {
+            ++disagreements;
+            ADD_FAILURE() << "pair " << trial << ": " << describe(A, pa, B, pb) << " offset " << o
+                          << "\n  reference P " << m.P << " (+" << m.P_err << ") D " << m.D << " (+" << m.D_err
+                          << ")\n  engine collide " << r.collide << " depth " << r.depth << " clearance "
+                          << r.clearance;
+        }
+        if (!r.collide && r.clearance > 0) {
+            // The clearance promise, checked on the straight push towards B.
+            Pose pushed = pa;
+            for (int k = 0; k < 3; ++k) pushed[k] += (r.clearance - kHair) * u[k];
+            const ref::Measures mp = ref::measure(ref::place(A.mesh, pushed), ref::place(B.mesh, pb), {0.003, 0.003});
+            EXPECT_LT(mp.lo(), kMargin) << "clearance " << r.clearance << " too large: pushed "
+                                        << describe(A, pushed, B, pb);
+        }
+    }
+    std::cout << "[ random pairs ] " << kPairs << " pairs: must collide " << collide << ", must be clear " << clear
+              << " (of which overlapping " << clear_overlapping << "), within the reference's error band "
+              << ambiguous << ", disagreements " << disagreements << "\n";
+    EXPECT_GE(collide, kPairs / 5);
+    EXPECT_GE(clear, kPairs / 5);
+    EXPECT_GE(clear_overlapping, kPairs / 20);
+    EXPECT_EQ(disagreements, 0);
+}
