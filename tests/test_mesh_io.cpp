@@ -272,8 +272,8 @@ TEST(MeshIo, MissingFileNamesIt) {
 
 TEST(MeshIo, DegenerateTrianglesDroppedAndCounted) {
     TempDir d;
-    // Two extra faces with a repeated corner: a triangle (1 dropped) and a quad whose fan gives
-    // one degenerate and one good-but-duplicate triangle... keep it simple: all-degenerate ones.
+    // Extra faces that yield only degenerate triangles: a triangle with a repeated corner (1),
+    // a quad of one corner (its fan gives 2), and a 2-corner face (1).
     const std::string obj = std::string(kCubeObj) + "f 1 1 2\nf 3 3 3 3\nf 1 2\n";
     MeshLoadInfo info;
     const Mesh m = load_mesh(d.file("deg.obj", obj), &info);

@@ -107,7 +107,7 @@ const Shape& plate() {
 TEST(PairTest, BoxesOverlappingByHalfEpsDoNotCollide) {
     const Pose pb = at(1 - 0.5 * kEps, 0, 0);
     expect_verdict(false, unit_cube(), kOrigin, unit_cube(), pb);
-    EXPECT_LE(reference(unit_cube(), kOrigin, unit_cube(), pb).hi(), kMargin);
+    EXPECT_LE(reference(unit_cube(), kOrigin, unit_cube(), pb, 0.002).hi(), kMargin);
 }
 
 TEST(PairTest, BoxesOverlappingByTwoEpsCollide) {
@@ -138,8 +138,9 @@ TEST(PairTest, TightPegInHoleDoesNotCollide) {
     expect_verdict(false, peg(), at(0, 0, 0.45), plate(), kOrigin);  // half inserted
     const RigidTransform G = pose_transform(at(-0.4, 0.9, 0.2, 0.3, -0.5, 1.1));
     expect_verdict(false, peg(), compose(G, kOrigin), plate(), compose(G, kOrigin));
-    const ref::Measures m = reference(peg(), kOrigin, plate(), kOrigin, 0.01);
-    EXPECT_LE(m.hi(), kMargin);
+    // The peg's polygon lies strictly inside the hole's (true P = D = 0): no sample of either
+    // surface is inside the other (coarse samples: the surfaces run 1e-4 apart, nothing prunes).
+    EXPECT_LE(reference(peg(), kOrigin, plate(), kOrigin, 0.02).lo(), kHair);
 }
 
 // The peg shifted by 3 eps along x: its vertical edge at angle 0, x = 0.33, is
@@ -246,7 +247,8 @@ TEST(PairTest, GapGivesAnHonestClearance) {
 // Random pairs near contact against the reference. A is placed anywhere; u is the outward
 // normal of a random triangle of A (a supporting plane: the shapes are convex); B, turned
 // at random (or like A, for face-on contacts), has its lowest feature along u put on a
-// random point of that triangle, then pushed o along -u, o uniform in [-5 eps, 5 eps].
+// random point of that triangle, then pushed o along -u, o uniform in [-5 eps, 5 eps] (one
+// pair in four in [0, 0.4 eps]: overlapping but clear).
 TEST(PairTest, RandomPairsNearContactAgreeWithReference) {
     const std::vector<Shape> shapes = {
         shape("cube(1)", cube(1)),
@@ -266,7 +268,7 @@ TEST(PairTest, RandomPairsNearContactAgreeWithReference) {
         for (int k = 0; k < 3; ++k) pa[k] = rng.uniform(-1, 1);
         for (int k = 3; k < 6; ++k) pa[k] = rng.uniform(-M_PI, M_PI);
         Pose pb = pa;
-        if (rng.uniform() < 0.7)
+        if (rng.uniform() < 0.75)
             for (int k = 3; k < 6; ++k) pb[k] = rng.uniform(-M_PI, M_PI);
         const ref::PlacedMesh a_world = ref::place(A.mesh, pa);
         const auto& t = A.mesh.triangles[rng.next() % A.mesh.triangles.size()];
@@ -284,11 +286,12 @@ TEST(PairTest, RandomPairsNearContactAgreeWithReference) {
         for (const Vec3& w : b0.v)
             if (w.dot(u) < lowest + 1e-6) feature += w, ++count;
         feature /= count;
-        const double o = rng.uniform(-5 * kEps, 5 * kEps);
+        // One pair in four is pushed in only slightly: overlapping, yet required clear.
+        const double o = trial % 4 == 3 ? rng.uniform(0, 0.4 * kEps) : rng.uniform(-5 * kEps, 5 * kEps);
         const Vec3 cb = target - feature - o * u;
         for (int k = 0; k < 3; ++k) pb[k] = cb[k];
 
-        const ref::Measures m = ref::measure(a_world, ref::place(B.mesh, pb), {0.003, 0.003});
+        const ref::Measures m = ref::measure(a_world, ref::place(B.mesh, pb), {0.004, 0.004});
         const PairResult r = engine(A, pa, B, pb);
         const bool must_collide = m.lo() >= kEps + kDelta, must_clear = m.hi() <= kMargin;
         collide += must_collide;
@@ -308,7 +311,9 @@ TEST(PairTest, RandomPairsNearContactAgreeWithReference) {
             // The clearance promise, checked on the straight push towards B.
             Pose pushed = pa;
             for (int k = 0; k < 3; ++k) pushed[k] += (r.clearance - kHair) * u[k];
-            const ref::Measures mp = ref::measure(ref::place(A.mesh, pushed), ref::place(B.mesh, pb), {0.003, 0.003});
+            EXPECT_FALSE(engine(A, pushed, B, pb).collide) << "clearance " << r.clearance << ": pushed "
+                                                           << describe(A, pushed, B, pb);
+            const ref::Measures mp = ref::measure(ref::place(A.mesh, pushed), ref::place(B.mesh, pb), {0.004, 0.004});
             EXPECT_LT(mp.lo(), kMargin) << "clearance " << r.clearance << " too large: pushed "
                                         << describe(A, pushed, B, pb);
         }

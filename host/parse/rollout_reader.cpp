@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <oneapi/tbb/parallel_for.h>
+
 #include <fstream>
 #include <unordered_map>
 
@@ -80,14 +82,21 @@ RolloutRecord parse_rollout_line(std::string_view line, size_t line_no, const st
 }
 
 std::vector<RolloutRecord> read_rollouts(std::istream& in, const std::string& source) {
-    std::vector<RolloutRecord> out;
+    // Read sequentially, parse in parallel: JSON decoding dominates end-to-end scoring.
+    std::vector<std::string> lines;
+    std::vector<size_t> numbers;
     std::string line;
     size_t line_no = 0;
     while (std::getline(in, line)) {
         ++line_no;
         if (line.find_first_not_of(" \t\r\n") == std::string::npos) continue;
-        out.push_back(parse_rollout_line(line, line_no, source));
+        lines.push_back(std::move(line));
+        numbers.push_back(line_no);
     }
+    std::vector<RolloutRecord> out(lines.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, lines.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) out[i] = parse_rollout_line(lines[i], numbers[i], source);
+    });
     std::unordered_map<std::string, long long> next;
     for (auto& r : out) {
         if (!r.error.empty()) continue;

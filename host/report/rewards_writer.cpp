@@ -1,5 +1,10 @@
 #include "report/rewards_writer.hpp"
 
+#include <oneapi/tbb/parallel_for.h>
+
+#include <algorithm>
+#include <string>
+
 namespace cadmate {
 
 static void put_collisions(nlohmann::ordered_json& j, const CollisionSettings& c) {
@@ -54,9 +59,18 @@ nlohmann::ordered_json reward_line(const RolloutRecord& rec, const RolloutResult
 
 void write_rewards(std::ostream& out, const std::vector<RolloutRecord>& records,
                    const std::vector<RolloutResult>& results, const CollisionSettings& c) {
-    for (size_t i = 0; i < records.size(); ++i)
-        out << reward_line(records[i], results[i], c).dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace)
-            << '\n';
+    // Serialise in parallel chunks, write in order.
+    constexpr size_t kChunk = 4096;
+    std::vector<std::string> text((records.size() + kChunk - 1) / kChunk);
+    tbb::parallel_for(size_t(0), text.size(), [&](size_t chunk) {
+        const size_t end = std::min(records.size(), (chunk + 1) * kChunk);
+        for (size_t i = chunk * kChunk; i < end; ++i) {
+            text[chunk] += reward_line(records[i], results[i], c)
+                               .dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+            text[chunk] += '\n';
+        }
+    });
+    for (const auto& t : text) out << t;
 }
 
 }  // namespace cadmate

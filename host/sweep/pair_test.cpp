@@ -26,6 +26,23 @@ public:
         while (sp > 0) {
             const BvhNode& n = X_.bvh.nodes[stack[--sp]];
             if (n.leaf()) {
+                // Whole leaf first: if all its vertices lie in certified free space, so does
+                // their convex hull, which holds every triangle of the leaf.
+                Vec3 pts[24];
+                int np = 0;
+                Vec3 centre = Vec3::Zero();
+                for (uint32_t i = n.first; i < n.first + n.count && np + 3 <= 24; ++i)
+                    for (int k = 0; k < 3; ++k) centre += (pts[np++] = map(X_.v[X_.tri[X_.bvh.prims[i]][k]]));
+                if (n.count > 1 && np == int(3 * n.count)) {
+                    centre /= np;
+                    double rho = 0;
+                    for (int k = 0; k < np; ++k) rho = std::max(rho, (pts[k] - centre).norm());
+                    ++patches;
+                    if (free_space(pts, np, centre, rho)) {
+                        contact = true;
+                        continue;
+                    }
+                }
                 for (uint32_t i = n.first; i < n.first + n.count; ++i) {
                     const auto& tr = X_.tri[X_.bvh.prims[i]];
                     if (triangle(map(X_.v[tr[0]]), map(X_.v[tr[1]]), map(X_.v[tr[2]]), 0)) return true;
