@@ -202,35 +202,36 @@ TEST(PairTest, RotatedEdgeIntoFace) {
     }
 }
 
-// Boxes apart by a gap g: clear, and the clearance promise holds: no point of A moving more
-// than the clearance may bring max(P, D) to eps - delta, so pushing A straight at B shows
-// clearance <= g + eps - delta; and pushing (or turning) A by the clearance minus a hair
-// stays clear for the engine and the reference.
-TEST(PairTest, GapGivesAnHonestClearance) {
-    struct Case {
-        const char* what;
-        Shape a, b;
-        Pose pa, pb;
-        Vec3 towards;  // unit direction from A to B
-        double gap;
-    };
+// Parts apart by a gap g = 0.1 (clear), with A's unit direction towards B.
+struct GapCase {
+    const char* what;
+    Shape a, b;
+    Pose pa, pb;
+    Vec3 towards;
+    double gap;
+};
+
+std::vector<GapCase> gap_cases() {
     const double g = 0.1;
-    const double d = (1 + g) / std::sqrt(2.0);  // two diamonds (cubes turned 45 deg about z) facing along (1, 1)
-    const std::vector<Case> cases = {
+    const double d = (1 + g) / std::sqrt(2.0);  // two cubes turned 45 deg about z, faces 0.1 apart along (1, 1)
+    return {
         {"boxes along x", unit_cube(), unit_cube(), kOrigin, at(1 + g, 0.2, -0.1), Vec3::UnitX(), g},
-        {"diamonds (boxes overlap, solids apart)", unit_cube(), unit_cube(), at(0, 0, 0, 0, 0, M_PI / 4),
+        {"diamonds (bounding boxes overlap, solids apart)", unit_cube(), unit_cube(), at(0, 0, 0, 0, 0, M_PI / 4),
          at(d, d, 0.3, 0, 0, M_PI / 4), Vec3(1, 1, 0).normalized(), g},
-        {"edge above a face", unit_cube(), shape("box(3, 3, 1)", box(3, 3, 1)), at(0, 0, std::sqrt(0.5) + g, M_PI / 4, 0, 0),
-         at(0, 0, -0.5), -Vec3::UnitZ(), g},
+        {"edge above a face", unit_cube(), shape("box(3, 3, 1)", box(3, 3, 1)),
+         at(0, 0, std::sqrt(0.5) + g, M_PI / 4, 0, 0), at(0, 0, -0.5), -Vec3::UnitZ(), g},
     };
-    for (const Case& c : cases) {
+}
+
+// The clearance promise: no point of A moving more than the clearance may bring max(P, D)
+// to eps - delta, so pushing A straight at B shows clearance <= g + eps - delta; and pushing
+// (or turning) A by the clearance minus a hair stays clear for the engine and the reference.
+TEST(PairTest, GapGivesAnHonestClearance) {
+    for (const GapCase& c : gap_cases()) {
         SCOPED_TRACE(c.what);
         const PairResult r = engine(c.a, c.pa, c.b, c.pb);
         ASSERT_FALSE(r.collide);
         EXPECT_LE(r.clearance, c.gap + kMargin + kHair);
-        // Not a contract, but a clearance far below the gap would make conservative
-        // advancement useless.
-        EXPECT_GE(r.clearance, 0.5 * c.gap);
         const double move = r.clearance - kHair;
         Pose pushed = c.pa;
         for (int k = 0; k < 3; ++k) pushed[k] += move * c.towards[k];
@@ -241,6 +242,17 @@ TEST(PairTest, GapGivesAnHonestClearance) {
         Pose turned = c.pa;
         turned[3] += move / radius;
         EXPECT_FALSE(engine(c.a, turned, c.b, c.pb).collide) << describe(c.a, turned, c.b, c.pb);
+    }
+}
+
+// Not a contract but what makes conservative advancement work: parts a gap g apart, also
+// where their bounding boxes overlap, get a clearance beyond the bare margin eps - delta,
+// i.e. a proven positive separation. (The separation is a patch-level lower bound, d - rho,
+// so it can be well below g for large triangles; docs/collisions.md.)
+TEST(PairTest, ClearanceIsUsefulForSeparatedParts) {
+    for (const GapCase& c : gap_cases()) {
+        const PairResult r = engine(c.a, c.pa, c.b, c.pb);
+        EXPECT_GT(r.clearance, kMargin) << c.what << ": " << describe(c.a, c.pa, c.b, c.pb);
     }
 }
 

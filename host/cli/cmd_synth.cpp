@@ -57,6 +57,9 @@ Runner add_synth(CLI::App& app) {
     app.add_option("--parts", args->parts, "Parts per assembly, base included: MIN-MAX within 2-15")->capture_default_str();
     app.add_option("--segments", args->options.segments, "Cylinder tessellation (>= 8)")->capture_default_str()->check(CLI::Range(8, 4096));
     app.add_option("--triangle-budget", args->options.triangle_budget, "Max triangles per assembly (0 = none)")->capture_default_str();
+    app.add_option("--part-triangles", args->options.part_triangles,
+                   "Aim each part at about this many triangles (0 = from --segments)")
+        ->capture_default_str();
     app.add_option("--mesh-format", args->mesh_format, "obj|ply|stl")->check(CLI::IsMember({"obj", "ply", "stl"}))->capture_default_str();
     return [args] { return run_synth(*args); };
 }

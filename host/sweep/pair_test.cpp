@@ -38,7 +38,10 @@ public:
                     double rho = 0;
                     for (int k = 0; k < np; ++k) rho = std::max(rho, (pts[k] - centre).norm());
                     ++patches;
-                    if (free_space(pts, np, centre, rho)) {
+                    // Only for leaves in contact: a leaf clear of Y goes to its triangles, which
+                    // then record a separation for the clearance.
+                    const bool touching = closest_point(Y_, centre, tol_.eps).dist <= tol_.eps;
+                    if (touching && free_space(pts, np, centre, rho)) {
                         contact = true;
                         continue;
                     }
@@ -75,14 +78,16 @@ private:
     int node(const Vec3& c, double rho) {
         ++patches;
         const double reach = rho + tol_.eps + tol_.delta;
-        const ClosestHit hit = closest_point(Y_, c, reach);
+        // Uncapped: far nodes then report their true separation, which is what lets the
+        // sweep skip poses (a capped query would only prove eps + delta).
+        const ClosestHit hit = closest_point(Y_, c);
         if (hit.dist > reach) {
             // The ball is farther than eps + delta from Y's surface: wholly inside or outside.
-            if (inside(Y_, c)) {
-                depth = closest_point(Y_, c).dist - rho;
+            if (inside_given_closest(Y_, c, hit)) {
+                depth = hit.dist - rho;
                 return +1;
             }
-            separation = std::min(separation, reach - rho);
+            separation = std::min(separation, hit.dist - rho);
             return -1;
         }
         const double d = hit.dist;
@@ -96,6 +101,9 @@ private:
                 return +1;
             }
         }
+        // Far from Y's surface but the ball still reaches it: descend rather than clear by a
+        // bound, so the separation (and with it the sweep's clearance) stays known.
+        if (d > tol_.eps) return 0;
         if (d + rho < tol_.eps + tol_.delta) {
             contact = true;
             return -1;
@@ -109,13 +117,13 @@ private:
         const Vec3 g = (a + b + c) / 3.0;
         const double rho = std::sqrt(std::max({(a - g).squaredNorm(), (b - g).squaredNorm(), (c - g).squaredNorm()}));
         const double reach = rho + tol_.eps + tol_.delta;
-        const ClosestHit hit = closest_point(Y_, g, reach);
+        const ClosestHit hit = closest_point(Y_, g);
         if (hit.dist > reach) {
-            if (inside(Y_, g)) {
-                depth = closest_point(Y_, g).dist;  // g is on X's surface: its depth is exact
+            if (inside_given_closest(Y_, g, hit)) {
+                depth = hit.dist;  // g is on X's surface: its depth is exact
                 return true;
             }
-            separation = std::min(separation, reach - rho);
+            separation = std::min(separation, hit.dist - rho);
             return false;
         }
         const double d = hit.dist;
@@ -134,6 +142,7 @@ private:
             depth = d;
             return true;
         }
+        if (d > tol_.eps && rho < 1e3 * tol_.eps) return split(a, b, c, level);  // see node(): keep the separation
         {
             const Vec3 pts[3] = {a, b, c};
             if (free_space(pts, 3, g, rho)) {
@@ -161,7 +170,11 @@ private:
             contact = true;
             return false;
         }
-        // Longest-edge bisection keeps slivers from splitting along their short side.
+        return split(a, b, c, level);
+    }
+
+    // Longest-edge bisection keeps slivers from splitting along their short side.
+    bool split(const Vec3& a, const Vec3& b, const Vec3& c, int level) {
         const double ab = (a - b).squaredNorm(), bc = (b - c).squaredNorm(), ca = (c - a).squaredNorm();
         if (ab >= bc && ab >= ca) {
             const Vec3 m = 0.5 * (a + b);
