@@ -1,28 +1,39 @@
-// A small, portable RNG: xoshiro256** seeded through splitmix64. Used wherever results
-// must be identical on every machine and standard library (synthetic data, embedded
-// default rollouts, surface sampling) - std::*_distribution differs across libraries.
+// Portable random numbers: xoshiro256** (Blackman & Vigna) seeded through splitmix64,
+// doubles from the top 53 bits, integers by rejection (no modulo bias), normals by
+// Box-Muller. std::*_distribution are implementation-defined (libstdc++ and libc++ give
+// different numbers for the same engine), so every draw here is spelled out, and the same
+// seed gives the same numbers on every platform. Used by `cadmate synth` (docs/synth.md
+// for its stream derivation), the embedded default rollouts and the randomized tests.
 #pragma once
 
 #include <cmath>
 #include <cstdint>
+#include <utility>
+#include <vector>
 
 namespace cadmate {
 
-inline uint64_t splitmix64(uint64_t& state) {
-    uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+
+// splitmix64 finaliser (Stafford variant 13), a bijection on 64-bit words.
+inline uint64_t mix64(uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     return z ^ (z >> 31);
 }
 
 class Rng {
 public:
-    explicit Rng(uint64_t seed) {
-        uint64_t s = seed;
-        for (auto& w : s_) w = splitmix64(s);
+    explicit Rng(uint64_t key) {
+        uint64_t sm = key;
+        for (auto& w : s_) {
+            sm += 0x9E3779B97F4A7C15ull;
+            w = mix64(sm);
+        }
     }
-    // Stream `stream` of `seed`: independent generators for (seed, index) pairs.
-    Rng(uint64_t seed, uint64_t stream) : Rng(seed ^ (0xd1b54a32d192ed03ULL * (stream + 1))) {}
+    // The stream for (seed, index, stream): see the header comment.
+    static Rng stream(uint64_t seed, uint64_t index, uint64_t stream) {
+        return Rng(mix64(mix64(mix64(seed) ^ index) ^ stream));
+    }
 
     uint64_t next() {
         const uint64_t result = rotl(s_[1] * 5, 7) * 9;
@@ -35,23 +46,34 @@ public:
         s_[3] = rotl(s_[3], 45);
         return result;
     }
-    // Uniform in [0, 1) with 53 random bits.
-    double uniform() { return double(next() >> 11) * 0x1.0p-53; }
-    double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-    // Uniform integer in [lo, hi] (inclusive); rejection keeps it unbiased.
-    int64_t integer(int64_t lo, int64_t hi) {
-        const uint64_t span = uint64_t(hi - lo) + 1;
-        if (span == 0) return int64_t(next());
-        const uint64_t limit = UINT64_MAX - UINT64_MAX % span;
+    // [0, 1) with 53 random bits.
+    double unit() { return double(next() >> 11) * 0x1.0p-53; }
+    double uniform() { return unit(); }
+    // [a, b)
+    double uniform(double a, double b) { return a + (b - a) * unit(); }
+    // Integer in [lo, hi] inclusive, unbiased (rejection on the top of the range).
+    int integer(int lo, int hi) {
+        if (hi <= lo) return lo;
+        const uint64_t range = uint64_t(int64_t(hi) - int64_t(lo)) + 1;
+        const uint64_t limit = UINT64_MAX - (UINT64_MAX % range);
         uint64_t x;
-        do x = next(); while (x >= limit);
-        return lo + int64_t(x % span);
+        do x = next();
+        while (x >= limit);
+        return int(int64_t(lo) + int64_t(x % range));
     }
-    // Standard normal by Box-Muller (one value per call; portable, no cached state).
+    bool chance(double p) { return unit() < p; }
+    // Standard normal (Box-Muller, one value per call, no cached state).
     double normal() {
-        const double u1 = 1.0 - uniform();  // (0, 1]
-        const double u2 = uniform();
+        const double u1 = 1.0 - unit();  // (0, 1]
+        const double u2 = unit();
         return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+    }
+    template <class T>
+    const T& pick(const std::vector<T>& v) { return v[size_t(integer(0, int(v.size()) - 1))]; }
+    // Fisher-Yates with our own integer draw.
+    template <class T>
+    void shuffle(std::vector<T>& v) {
+        for (int i = int(v.size()) - 1; i > 0; --i) std::swap(v[size_t(i)], v[size_t(integer(0, i))]);
     }
 
 private:

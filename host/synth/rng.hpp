@@ -10,72 +10,12 @@
 // Each assembly draws from its own streams, so assembly i does not depend on `count`.
 #pragma once
 
-#include <cstdint>
-#include <cmath>
-#include <utility>
-#include <vector>
+#include "core/rng.hpp"
 
 namespace cadmate::synth {
 
-// splitmix64 finaliser (Stafford variant 13), a bijection on 64-bit words.
-inline uint64_t mix64(uint64_t z) {
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
-
-class Rng {
-public:
-    explicit Rng(uint64_t key) {
-        uint64_t sm = key;
-        for (auto& w : s_) {
-            sm += 0x9E3779B97F4A7C15ull;
-            w = mix64(sm);
-        }
-    }
-    // The stream for (seed, index, stream): see the header comment.
-    static Rng stream(uint64_t seed, uint64_t index, uint64_t stream) {
-        return Rng(mix64(mix64(mix64(seed) ^ index) ^ stream));
-    }
-
-    uint64_t next() {
-        const uint64_t result = rotl(s_[1] * 5, 7) * 9;
-        const uint64_t t = s_[1] << 17;
-        s_[2] ^= s_[0];
-        s_[3] ^= s_[1];
-        s_[1] ^= s_[2];
-        s_[0] ^= s_[3];
-        s_[2] ^= t;
-        s_[3] = rotl(s_[3], 45);
-        return result;
-    }
-    // [0, 1) with 53 random bits.
-    double unit() { return double(next() >> 11) * 0x1.0p-53; }
-    // [a, b)
-    double uniform(double a, double b) { return a + (b - a) * unit(); }
-    // Integer in [lo, hi] inclusive, unbiased (rejection on the top of the range).
-    int integer(int lo, int hi) {
-        if (hi <= lo) return lo;
-        const uint64_t range = uint64_t(int64_t(hi) - int64_t(lo)) + 1;
-        const uint64_t limit = UINT64_MAX - (UINT64_MAX % range);
-        uint64_t x;
-        do x = next();
-        while (x >= limit);
-        return int(int64_t(lo) + int64_t(x % range));
-    }
-    bool chance(double p) { return unit() < p; }
-    template <class T>
-    const T& pick(const std::vector<T>& v) { return v[size_t(integer(0, int(v.size()) - 1))]; }
-    // Fisher-Yates with our own integer draw.
-    template <class T>
-    void shuffle(std::vector<T>& v) {
-        for (int i = int(v.size()) - 1; i > 0; --i) std::swap(v[size_t(i)], v[size_t(integer(0, i))]);
-    }
-
-private:
-    static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-    uint64_t s_[4];
-};
+using cadmate::mix64;
+using cadmate::Rng;
 
 // Stream ids: one per consumer so changing how one stage draws leaves the others alone.
 enum : uint64_t { kStreamPlan = 1, kStreamPlacement = 2, kStreamIds = 3 };

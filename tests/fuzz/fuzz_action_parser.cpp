@@ -17,41 +17,18 @@
 #include <string_view>
 
 #include "parse/action_parser.hpp"
+#include "../utf8_check.hpp"
 
 using namespace cadmate;
 
 namespace {
 
+using cadmate::testing_util::valid_utf8;
+
 void check(bool ok) {
     if (!ok) __builtin_trap();
 }
 
-// Independent of the parser's own UTF-8 code on purpose.
-bool valid_utf8(const std::string& s) {
-    size_t i = 0;
-    while (i < s.size()) {
-        const unsigned c = static_cast<unsigned char>(s[i]);
-        size_t len;
-        unsigned lo = 0x80, hi = 0xBF;
-        if (c < 0x80) len = 1;
-        else if (c >= 0xC2 && c <= 0xDF) len = 2;
-        else if (c == 0xE0) len = 3, lo = 0xA0;
-        else if (c >= 0xE1 && c <= 0xEC) len = 3;
-        else if (c == 0xED) len = 3, hi = 0x9F;
-        else if (c >= 0xEE && c <= 0xEF) len = 3;
-        else if (c == 0xF0) len = 4, lo = 0x90;
-        else if (c >= 0xF1 && c <= 0xF3) len = 4;
-        else if (c == 0xF4) len = 4, hi = 0x8F;
-        else return false;
-        if (i + len > s.size()) return false;
-        for (size_t k = 1; k < len; ++k) {
-            const unsigned b = static_cast<unsigned char>(s[i + k]);
-            if (b < (k == 1 ? lo : 0x80u) || b > (k == 1 ? hi : 0xBFu)) return false;
-        }
-        i += len;
-    }
-    return true;
-}
 
 void check_errors(const std::vector<ParseError>& errs, size_t n, size_t max_errors) {
     check(errs.size() <= max_errors);
