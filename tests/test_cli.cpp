@@ -136,3 +136,25 @@ TEST(Cli, SynthRewardFilterOnDisk) {
     EXPECT_EQ(out[0]["passed"], 3);
     fs::remove_all(dir);
 }
+
+TEST(Cli, CollisionsOnSaysSoAndKeepsGroundTruthClear) {
+    const fs::path dir = temp_dir("coll");
+    ASSERT_EQ(run_cli("synth --out " + (dir / "ds").string() + " --count 1 --parts 2-3 --seed 3 --segments 8").status, 0);
+    const cadmate::Dataset ds = cadmate::load_dataset((dir / "ds").string());
+    ASSERT_EQ(ds.assemblies.size(), 1u);
+    const auto& a = ds.assemblies[0];
+    std::ofstream f(dir / "r.jsonl");
+    f << json{{"assembly", a.id}, {"mode", "plain"}, {"text", cadmate::gt_plain_text(a)}}.dump() << "\n";
+    f.close();
+    const CliRun r = run_cli("reward --collisions on --eps 0.01 --dataset " + (dir / "ds").string() + " --rollouts " +
+                             (dir / "r.jsonl").string());
+    ASSERT_EQ(r.status, 0);
+    const auto out = lines(r.out);
+    ASSERT_EQ(out.size(), 1u);
+    EXPECT_EQ(out[0]["collisions"], "on");
+    EXPECT_DOUBLE_EQ(out[0]["eps"].get<double>(), 0.01);
+    EXPECT_DOUBLE_EQ(out[0]["step"].get<double>(), 0.01);  // default step = eps
+    EXPECT_DOUBLE_EQ(out[0]["collision_free"].get<double>(), 1.0);
+    for (const auto& p : out[0]["parts"]) EXPECT_FALSE(p["collided"].get<bool>());
+    fs::remove_all(dir);
+}

@@ -1,0 +1,81 @@
+// Sweep throughput (issue 3): 10-part synthetic assemblies with ~2k triangles a part,
+// eps 0.01, step = eps. Moves are the GT trajectories and noisy copies of them (actions
+// jittered by 0.05 in translation, 0.01 rad in rotation), swept against the placed set.
+//   BM_Sweep/0 = dense (every pose), BM_Sweep/1 = default (conservative advancement).
+// Counters: sweeps/s, checked poses/s, dense-schedule poses, share of poses skipped.
+#include <benchmark/benchmark.h>
+
+#include "core/rng.hpp"
+#include "data/embedded_default.hpp"
+#include "execute/execute.hpp"
+#include "sweep/sweep.hpp"
+#include "synth/synth.hpp"
+
+using namespace cadmate;
+
+namespace {
+
+struct Workload {
+    std::vector<Assembly> assemblies;
+    std::vector<std::pair<size_t, ExecutedMove>> moves;  // (assembly, move)
+    GeometryCache cache;
+};
+
+Workload& workload() {
+    static Workload w;
+    static bool ready = [] {
+        SynthOptions so;
+        so.seed = 4242;
+        so.count = 2;
+        so.min_parts = so.max_parts = 10;
+        so.part_triangles = 2000;
+        w.assemblies = synth_dataset(so);
+        Rng rng(17);
+        for (size_t i = 0; i < w.assemblies.size(); ++i) {
+            const Assembly& a = w.assemblies[i];
+            const Execution gt = execute_rollout(a, parse_plain(gt_plain_text(a)));
+            for (const ExecutedMove& mv : gt.moves) {
+                w.moves.push_back({i, mv});
+                ExecutedMove noisy = mv;
+                for (Action& act : noisy.actions) {
+                    for (int k = 0; k < 3; ++k) act[k] += 0.05 * rng.normal();
+                    for (int k = 3; k < 6; ++k) act[k] += 0.01 * rng.normal();
+                }
+                w.moves.push_back({i, noisy});
+            }
+            w.cache.get(a);  // build geometry outside the timed loop
+        }
+        return true;
+    }();
+    (void)ready;
+    return w;
+}
+
+void BM_Sweep(benchmark::State& state) {
+    Workload& w = workload();
+    SweepOptions opt;
+    opt.dense = state.range(0) == 0;
+    SweepStats stats;
+    size_t collided = 0;
+    for (auto _ : state) {
+        stats = SweepStats{};
+        collided = 0;
+        for (const auto& [ai, mv] : w.moves) {
+            const Assembly& a = w.assemblies[ai];
+            collided += sweep_move(a, *w.cache.get(a), mv, opt, &stats).collided;
+        }
+    }
+    const double n = double(state.iterations());
+    state.counters["sweeps_per_s"] = benchmark::Counter(n * double(w.moves.size()), benchmark::Counter::kIsRate);
+    state.counters["checked_poses_per_s"] = benchmark::Counter(n * double(stats.checked), benchmark::Counter::kIsRate);
+    state.counters["dense_poses"] = double(stats.poses);
+    state.counters["checked_poses"] = double(stats.checked);
+    state.counters["skipped_share"] = stats.poses ? 1.0 - double(stats.checked) / double(stats.poses) : 0.0;
+    state.counters["collided"] = double(collided);
+    state.counters["moves"] = double(w.moves.size());
+}
+BENCHMARK(BM_Sweep)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
