@@ -325,20 +325,15 @@ PairResult test_pair(const PartGeometry& A, const RigidTransform& TA, const Part
 
     // P, both directions.
     SurfaceInside a_in_b(A, B, R_ab, t_ab, tol);
-    const bool hit_ab = a_in_b.run();
-    res.patches += a_in_b.patches;
-    if (hit_ab) {
-        res.collide = true;
-        res.depth = a_in_b.depth;
-        return res;
-    }
     SurfaceInside b_in_a(B, A, R_ba, t_ba, tol);
-    const bool hit_ba = b_in_a.run();
-    res.patches += b_in_a.patches;
-    if (hit_ba) {
-        res.collide = true;
-        res.depth = b_in_a.depth;
-        return res;
+    for (SurfaceInside* direction : {&a_in_b, &b_in_a}) {
+        const bool hit = direction->run();
+        res.patches += direction->patches;
+        if (hit) {
+            res.collide = true;
+            res.depth = direction->depth;
+            return res;
+        }
     }
 
     // Conservative advancement: only when every patch of both surfaces was proven outside the
