@@ -103,7 +103,7 @@ private:
         }
         // Far from Y's surface but the ball still reaches it: descend rather than clear by a
         // bound, so the separation (and with it the sweep's clearance) stays known.
-        if (d > tol_.eps) return 0;
+        if (!contact && d > tol_.eps && rho < 8 * d) return 0;
         if (d + rho < tol_.eps + tol_.delta) {
             contact = true;
             return -1;
@@ -142,7 +142,7 @@ private:
             depth = d;
             return true;
         }
-        if (d > tol_.eps && rho < 1e3 * tol_.eps) return split(a, b, c, level);  // see node(): keep the separation
+        if (!contact && d > tol_.eps && rho < 8 * d) return split(a, b, c, level);  // see node(): keep the separation
         {
             const Vec3 pts[3] = {a, b, c};
             if (free_space(pts, 3, g, rho)) {
@@ -224,18 +224,22 @@ private:
             }
         }
         if (facing_.empty()) return false;
+        last_behind_ = 0;
         for (size_t i = 0; i < near_.size(); ++i) {
             const uint32_t t = near_[i];
             if (is_facing_[i] || Y_.normal[t].isZero()) continue;
+            // Neighbouring triangles tend to hide behind the same plane: try the last one first.
             bool behind_some = false;
-            for (uint32_t f : facing_) {
+            for (size_t j = 0; j < facing_.size() && !behind_some; ++j) {
+                const size_t fi = (last_behind_ + j) % facing_.size();
+                const uint32_t f = facing_[fi];
                 const Vec3& n = Y_.normal[f];
                 const Vec3& p0 = Y_.v[Y_.tri[f][0]];
                 bool behind = true;
                 for (int k = 0; k < 3 && behind; ++k) behind = (Y_.v[Y_.tri[t][k]] - p0).dot(n) <= kTiny;
                 if (behind) {
                     behind_some = true;
-                    break;
+                    last_behind_ = fi;
                 }
             }
             if (!behind_some) return false;
@@ -257,6 +261,7 @@ private:
 
     std::vector<uint32_t> near_, facing_;
     std::vector<char> is_facing_;
+    size_t last_behind_ = 0;
     const PartGeometry& X_;
     const PartGeometry& Y_;
     Mat3 R_;

@@ -78,6 +78,27 @@ void compute_deep_points(PartGeometry& g) {
     }
 }
 
+// The pseudo-normal shortcut must agree with the winding number; a mesh that is closed by
+// its edges but not a clean solid (self-intersections, internal faces) may not. Compare on
+// points around and inside the part; any disagreement turns the shortcut off for it.
+void self_check_inside(PartGeometry& g) {
+    if (!g.closed) return;
+    constexpr int kGrid = 7;
+    const Vec3 lo = g.box.lo - 0.1 * g.box.size(), size = 1.2 * g.box.size();
+    for (int i = 0; i < kGrid; ++i)
+        for (int j = 0; j < kGrid; ++j)
+            for (int k = 0; k < kGrid; ++k) {
+                const Vec3 p = lo + Vec3((i + 0.5) / kGrid * size.x(), (j + 0.5) / kGrid * size.y(),
+                                         (k + 0.5) / kGrid * size.z());
+                const ClosestHit hit = closest_point(g, p);
+                if (hit.dist < 1e-6) continue;
+                if (inside_given_closest(g, p, hit) != (winding_number(g, p) >= 0.5)) {
+                    g.closed = false;
+                    return;
+                }
+            }
+}
+
 }  // namespace
 
 std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
@@ -118,11 +139,36 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
                 const uint32_t a = g->tri[t][k], b = g->tri[t][(k + 1) % 3];
                 g->edge_normal[3 * t + k] = edge_sum[(uint64_t(std::min(a, b)) << 32) | std::max(a, b)];
             }
+        // A sliver's normal is numerically arbitrary, and so is any pseudo-normal it feeds:
+        // closest features touching one are decided by the winding number instead.
+        std::vector<char> sliver(g->tri.size(), 0);
+        std::unordered_map<uint64_t, char> edge_bad;
+        g->vertex_reliable.assign(g->v.size(), 1);
+        for (size_t t = 0; t < g->tri.size(); ++t) {
+            const auto& tr = g->tri[t];
+            const Vec3 e0 = g->v[tr[1]] - g->v[tr[0]], e1 = g->v[tr[2]] - g->v[tr[1]], e2 = g->v[tr[0]] - g->v[tr[2]];
+            const double longest2 = std::max({e0.squaredNorm(), e1.squaredNorm(), e2.squaredNorm()});
+            const double twice_area = e0.cross(-e2).norm();
+            sliver[t] = !(twice_area > 1e-4 * longest2);
+            if (!sliver[t]) continue;
+            for (int k = 0; k < 3; ++k) {
+                g->vertex_reliable[tr[k]] = 0;
+                const uint32_t a = tr[k], b = tr[(k + 1) % 3];
+                edge_bad[(uint64_t(std::min(a, b)) << 32) | std::max(a, b)] = 1;
+            }
+        }
+        g->edge_reliable.assign(3 * g->tri.size(), 1);
+        for (size_t t = 0; t < g->tri.size(); ++t)
+            for (int k = 0; k < 3; ++k) {
+                const uint32_t a = g->tri[t][k], b = g->tri[t][(k + 1) % 3];
+                if (edge_bad.count((uint64_t(std::min(a, b)) << 32) | std::max(a, b))) g->edge_reliable[3 * t + k] = 0;
+            }
     }
     for (const auto& p : g->v) g->radius = std::max(g->radius, p.norm());
     g->bvh = build_bvh(mesh);
     if (!g->tri.empty()) {
         compute_moments(*g);
+        self_check_inside(*g);
         compute_deep_points(*g);
     }
     return g;

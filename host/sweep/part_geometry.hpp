@@ -31,7 +31,9 @@ struct PartGeometry {
     std::vector<Vec3> normal;            // unit outward normal per triangle (zero if degenerate)
     std::vector<Vec3> vertex_normal;     // angle-weighted pseudo-normal per vertex
     std::vector<Vec3> edge_normal;       // per triangle edge (3 t + k: edge k -> k+1): sum of both faces' normals
-    bool closed = false;                 // watertight and consistently oriented: inside-ness by pseudo-normals
+    std::vector<char> vertex_reliable;   // no sliver triangle around the vertex: its pseudo-normal is trustworthy
+    std::vector<char> edge_reliable;     // per triangle edge, as edge_normal
+    bool closed = false;                 // watertight, consistently oriented and self-checked: inside-ness by pseudo-normals
     Bvh bvh;
     std::vector<WindingMoment> moments;  // parallel to bvh.nodes
     std::vector<DeepPoint> deep;         // deepest first

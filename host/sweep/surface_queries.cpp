@@ -206,9 +206,18 @@ bool inside_given_closest(const PartGeometry& g, const Vec3& x, const ClosestHit
             }
         }
         const Vec3* n;
-        if (feature == 0) n = &g.normal[hit.tri];
-        else if (feature <= 3) n = &g.vertex_normal[tr[feature - 1]];
-        else n = &g.edge_normal[3 * size_t(hit.tri) + size_t(feature - 4)];
+        bool reliable;
+        if (feature == 0) {
+            n = &g.normal[hit.tri];
+            reliable = g.edge_reliable[3 * size_t(hit.tri)] && g.edge_reliable[3 * size_t(hit.tri) + 1];
+        } else if (feature <= 3) {
+            n = &g.vertex_normal[tr[feature - 1]];
+            reliable = g.vertex_reliable[tr[feature - 1]];
+        } else {
+            n = &g.edge_normal[3 * size_t(hit.tri) + size_t(feature - 4)];
+            reliable = g.edge_reliable[3 * size_t(hit.tri) + size_t(feature - 4)];
+        }
+        if (!reliable) return winding_number(g, x) >= 0.5;
         const Vec3 dir = x - hit.point;
         const double cosine = dir.dot(*n) / (dir.norm() * std::max(n->norm(), 1e-300));
         // Trust the sign only when it is clear; grazing cases go to the winding number.
