@@ -3,7 +3,11 @@
 // jittered by 0.05 in translation, 0.01 rad in rotation), swept against the placed set.
 //   BM_Sweep/0 = dense (every pose), BM_Sweep/1 = default (conservative advancement).
 // Counters: sweeps/s, checked poses/s, dense-schedule poses, share of poses skipped.
+// CADMATE_BENCH_SWEEP_ASSEMBLIES (default 2) and CADMATE_BENCH_SWEEP_MOVES (GT moves per
+// assembly, default all) shrink the run.
 #include <benchmark/benchmark.h>
+
+#include <cstdlib>
 
 #include "core/rng.hpp"
 #include "data/embedded_default.hpp"
@@ -26,7 +30,9 @@ Workload& workload() {
     static bool ready = [] {
         SynthOptions so;
         so.seed = 4242;
-        so.count = 2;
+        so.count = std::getenv("CADMATE_BENCH_SWEEP_ASSEMBLIES") ? std::atoi(std::getenv("CADMATE_BENCH_SWEEP_ASSEMBLIES")) : 2;
+        const size_t max_moves =
+            std::getenv("CADMATE_BENCH_SWEEP_MOVES") ? size_t(std::atoi(std::getenv("CADMATE_BENCH_SWEEP_MOVES"))) : 1000000;
         so.min_parts = so.max_parts = 10;
         so.part_triangles = 2000;
         w.assemblies = synth_dataset(so);
@@ -35,6 +41,7 @@ Workload& workload() {
             const Assembly& a = w.assemblies[i];
             const Execution gt = execute_rollout(a, parse_plain(gt_plain_text(a)));
             for (const ExecutedMove& mv : gt.moves) {
+                if (w.moves.size() >= 2 * max_moves) break;
                 w.moves.push_back({i, mv});
                 ExecutedMove noisy = mv;
                 for (Action& act : noisy.actions) {
