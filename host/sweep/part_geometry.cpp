@@ -97,6 +97,23 @@ void self_check_inside(PartGeometry& g) {
                     return;
                 }
             }
+    // And just off the surface along vertex pseudo-normals, where a folded or doubled sheet
+    // (closed by its edges, not a clean solid) shows up first.
+    const double tau = 1e-3 * g.box.size().norm();
+    const size_t stride = std::max<size_t>(1, g.v.size() / 512);
+    for (size_t i = 0; i < g.v.size(); i += stride) {
+        const Vec3 n = g.vertex_normal[i].normalized();
+        if (!n.allFinite()) continue;
+        for (double side : {1.0, -1.0}) {
+            const Vec3 p = g.v[i] + side * tau * n;
+            const ClosestHit hit = closest_point(g, p);
+            if (hit.dist < 1e-6) continue;
+            if (inside_given_closest(g, p, hit) != (winding_number(g, p) >= 0.5)) {
+                g.closed = false;
+                return;
+            }
+        }
+    }
 }
 
 }  // namespace
