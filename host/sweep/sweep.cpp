@@ -61,10 +61,12 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
     tol.eps = opt.eps;
     tol.delta = opt.eps / 4;
 
-    // Tests every pair at one pose; the contact is the lowest-index colliding part, so a
-    // skipping sweep and a dense one report the same contact at the same pose.
-    auto full_test = [&](const RigidTransform& T, size_t action, double s) {
+    // Tests the pairs due at one pose (dense: every pair). The contact is the lowest-index
+    // colliding part: a pair skipped here is proven max(P, D) < eps - delta, which dense
+    // also reports clear, so both sweeps name the same contact at the same pose.
+    auto test_pairs = [&](const RigidTransform& T, size_t action, double s) {
         for (Other& o : others) {
+            if (!opt.dense && o.budget > 0) continue;
             const PairResult r = test_pair(*moving, T, *o.geom, o.T, tol);
             ++local.pair_tests;
             local.patches += r.patches;
@@ -96,24 +98,7 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
             if (!need) continue;
             ++local.checked;
             const RigidTransform T = pose_transform(lerp_action(start, act, s));
-            bool hit = false;
-            if (opt.dense) {
-                hit = full_test(T, ai, s);
-            } else {
-                for (Other& o : others) {
-                    if (o.budget > 0) continue;
-                    const PairResult r = test_pair(*moving, T, *o.geom, o.T, tol);
-                    ++local.pair_tests;
-                    local.patches += r.patches;
-                    if (r.collide) {
-                        hit = true;
-                        break;
-                    }
-                    o.budget = r.clearance;
-                }
-                // A hit: re-test every pair at this pose to name the same contact as dense.
-                if (hit) hit = full_test(T, ai, s);
-            }
+            const bool hit = test_pairs(T, ai, s);
             if (hit) break;
         }
         start = add(start, act);
