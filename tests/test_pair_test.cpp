@@ -19,7 +19,8 @@ using namespace cadmate::test_meshes;
 
 namespace {
 
-const PairTolerance kTol;  // eps 0.01, delta 0.0025
+// eps 0.01, delta 0.0025; step = eps as in the default sweep, so clearances are refined.
+const PairTolerance kTol{0.01, 0.0025, 0.01};
 const double kEps = kTol.eps, kDelta = kTol.delta;
 const double kMargin = kEps - kDelta;  // at or below: must be clear
 const double kHair = 1e-6;             // float32 vertices; far below delta

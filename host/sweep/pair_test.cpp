@@ -10,6 +10,15 @@
 namespace cadmate {
 namespace {
 
+// Rounding margin of the separating-axis test, far below delta: coordinates are O(1-10).
+constexpr double kSeparationTau = 1e-9;
+// Shift of the touching-patch certificate, in units of eps: the depth bound it proves.
+constexpr double kShift = 1.0;
+// Clearance (in sweep steps) worth refining a separation bound for.
+constexpr double kClearanceSteps = 4.0;
+// Touching triangles beyond which the shift certificate is not tried (the patch is split).
+constexpr size_t kMaxTouching = 16;
+
 // One direction of P: the depth of X's surface inside Y, with X's points mapped into Y's
 // frame by (R, t). Accumulates the separation of patches proven outside Y.
 class SurfaceInside {
@@ -33,7 +42,8 @@ public:
                 Vec3 centre = Vec3::Zero();
                 for (uint32_t i = n.first; i < n.first + n.count && np + 3 <= 24; ++i)
                     for (int k = 0; k < 3; ++k) centre += (pts[np++] = map(X_.v[X_.tri[X_.bvh.prims[i]][k]]));
-                if (n.count > 1 && np == int(3 * n.count)) {
+                // (A watertight Y has the cheaper per-triangle disjointness certificate.)
+                if (!Y_.watertight && n.count > 1 && np == int(3 * n.count)) {
                     centre /= np;
                     double rho = 0;
                     for (int k = 0; k < np; ++k) rho = std::max(rho, (pts[k] - centre).norm());
@@ -68,19 +78,47 @@ public:
     double depth = 0;
     double separation = 1e300;  // min distance to Y's surface over patches proven outside Y
     bool contact = false;       // some patch was cleared by an upper bound, not by being outside
+    double nearest = 1e300;     // smallest distance to Y's surface seen at a point of X's surface
     uint64_t patches = 0;
 
 private:
     Vec3 map(const Vec3& p) const { return R_ * p + t_; }
+
+    // A node (or, on a Y that is not watertight, a patch) far from Y's surface (d > eps) whose
+    // ball still reaches it is split rather than cleared by a bound only when that can raise the
+    // sweep's clearance enough to skip poses: its separation bound d - rho is below the goal.
+    // The rules depend only on the pose and the tolerances, so dense and skipping sweeps, which
+    // pass the same step, get the same verdicts.
+    bool refine_separation(double d, double rho) const {
+        if (!separation_wanted() || d <= tol_.eps || rho >= 8 * d) return false;
+        return d - rho < std::min(separation_goal(), 0.5 * nearest);
+    }
+    // The separation matters only before any contact, and only while no point of X seen so far
+    // is nearer than one step's worth of clearance (then no pose can be skipped anyway).
+    bool separation_wanted() const {
+        return !contact && tol_.step > 0 && nearest > tol_.step - (tol_.eps - tol_.delta);
+    }
+    // Separation worth proving: enough clearance for a few steps.
+    double separation_goal() const { return kClearanceSteps * tol_.step - (tol_.eps - tol_.delta); }
+
+    // Closest point of Y's surface to x. Uncapped while the separation is wanted (far patches
+    // then report their true separation, which lets the sweep skip poses); after that, capped
+    // at the patch's reach first, which prunes most of the search, and uncapped only when
+    // nothing is that near (the far verdict needs the true distance and inside-ness).
+    ClosestHit closest(const Vec3& x, double reach) const {
+        if (!separation_wanted()) {
+            const ClosestHit near = closest_point(Y_, x, reach);
+            if (near.tri != UINT32_MAX) return near;
+        }
+        return closest_point(Y_, x);
+    }
 
     // Ball test for a BVH node (its centre is not necessarily on X's surface).
     // Returns +1 collide, -1 decided clear, 0 descend.
     int node(const Vec3& c, double rho) {
         ++patches;
         const double reach = rho + tol_.eps + tol_.delta;
-        // Uncapped: far nodes then report their true separation, which is what lets the
-        // sweep skip poses (a capped query would only prove eps + delta).
-        const ClosestHit hit = closest_point(Y_, c);
+        const ClosestHit hit = closest(c, reach);
         if (hit.dist > reach) {
             // The ball is farther than eps + delta from Y's surface: wholly inside or outside.
             if (inside_given_closest(Y_, c, hit)) {
@@ -101,9 +139,7 @@ private:
                 return +1;
             }
         }
-        // Far from Y's surface but the ball still reaches it: descend rather than clear by a
-        // bound, so the separation (and with it the sweep's clearance) stays known.
-        if (!contact && d > tol_.eps && rho < 8 * d) return 0;
+        if (refine_separation(d, rho)) return 0;
         if (d + rho < tol_.eps + tol_.delta) {
             contact = true;
             return -1;
@@ -117,7 +153,7 @@ private:
         const Vec3 g = (a + b + c) / 3.0;
         const double rho = std::sqrt(std::max({(a - g).squaredNorm(), (b - g).squaredNorm(), (c - g).squaredNorm()}));
         const double reach = rho + tol_.eps + tol_.delta;
-        const ClosestHit hit = closest_point(Y_, g);
+        const ClosestHit hit = closest(g, reach);
         if (hit.dist > reach) {
             if (inside_given_closest(Y_, g, hit)) {
                 depth = hit.dist;  // g is on X's surface: its depth is exact
@@ -142,7 +178,22 @@ private:
             depth = d;
             return true;
         }
-        if (!contact && d > tol_.eps && rho < 8 * d) return split(a, b, c, level);  // see node(): keep the separation
+        nearest = std::min(nearest, d);
+        if (Y_.watertight && !g_inside && separation_wanted()) {
+            // Exact distance to Y's surface (capped at the goal): a positive one proves the
+            // patch disjoint from the surface, hence outside like g, and is its separation.
+            const double sep = surface_distance_to_triangle(Y_, a, b, c, separation_goal(), kSeparationTau);
+            if (sep > 0) {
+                separation = std::min(separation, sep);
+                return false;
+            }
+        } else if (!Y_.watertight && refine_separation(d, rho)) {
+            return split(a, b, c, level);
+        }
+        if (Y_.watertight && outside_certificate(a, b, c, g, g_inside)) {
+            contact = true;
+            return false;
+        }
         {
             const Vec3 pts[3] = {a, b, c};
             if (free_space(pts, 3, g, rho)) {
@@ -152,7 +203,9 @@ private:
         }
         // Upper bounds on the depth of every point of the patch: the ball bound, and the
         // distance to the single triangle of Y nearest g (convex, so its max is at a vertex).
-        double ub = d + rho;
+        // On a watertight Y the inside region ends at the surface, so a patch whose centre is
+        // outside reaches no deeper than rho.
+        double ub = (Y_.watertight && !g_inside ? 0.0 : d) + rho;
         if (ub >= tol_.eps + tol_.delta) {
             // near_ holds Y's triangles within reach of g (filled by free_space above).
             const PlanarRegion region = planar_region(Y_, hit.tri, near_);
@@ -171,6 +224,29 @@ private:
             return false;
         }
         return split(a, b, c, level);
+    }
+
+    // Outside certificate for a watertight Y. A patch that meets none of Y's triangles lies in
+    // one piece of space off Y's surface, where the winding number is constant: g outside puts
+    // the whole patch outside (depth 0). A patch that only touches Y (flush faces, an edge
+    // resting on a face, a peg against its hole) is moved by v, |v| = kShift * eps, away from
+    // the triangles it touches; if the moved patch meets none and its centre is outside, every
+    // point of the patch is within |v| of a point outside Y, so its depth is at most |v| < eps + delta
+    // (the depth is 1-Lipschitz). Either way the patch is clear.
+    bool outside_certificate(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& g, bool g_inside) {
+        touching_.clear();
+        if (!triangles_touching(Y_, a, b, c, kSeparationTau, touching_, kMaxTouching)) return false;
+        if (touching_.empty()) return !g_inside;
+        Vec3 n = Vec3::Zero();
+        for (uint32_t t : touching_) n += Y_.normal[t];
+        if (!(n.norm() > 1e-9)) return false;
+        n.normalize();
+        for (uint32_t t : touching_)
+            if (Y_.normal[t].dot(n) <= 0.05) return false;  // no common way out (a crease): split instead
+        const Vec3 v = (kShift * tol_.eps) * n;
+        touching_.clear();
+        if (!triangles_touching(Y_, a + v, b + v, c + v, kSeparationTau, touching_, 0)) return false;
+        return !inside(Y_, g + v);
     }
 
     // Longest-edge bisection keeps slivers from splitting along their short side.
@@ -259,7 +335,7 @@ private:
         return !inside(Y_, y);
     }
 
-    std::vector<uint32_t> near_, facing_;
+    std::vector<uint32_t> near_, facing_, touching_;
     std::vector<char> is_facing_;
     size_t last_behind_ = 0;
     const PartGeometry& X_;

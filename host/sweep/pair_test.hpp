@@ -23,6 +23,9 @@ namespace cadmate {
 struct PairTolerance {
     double eps = 0.01;
     double delta = 0.0025;  // <= eps / 4
+    // The sweep's displacement between checked poses: separation bounds are refined only as
+    // far as they can let the sweep skip poses (0: the clearance is not wanted).
+    double step = 0;
 };
 
 struct PairResult {

@@ -132,7 +132,8 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
     g->box = mesh_bounds(mesh);
     {
         const MeshTopology topo = mesh_topology(mesh);
-        g->closed = topo.closed() && topo.misoriented_edges == 0 && !g->tri.empty();
+        g->watertight = topo.closed() && topo.misoriented_edges == 0 && !g->tri.empty();
+        g->closed = g->watertight;  // until the self-check below says otherwise
         // Pseudo-normals: angle-weighted at vertices, the two faces' sum along edges.
         g->vertex_normal.assign(g->v.size(), Vec3::Zero());
         g->edge_normal.assign(3 * g->tri.size(), Vec3::Zero());

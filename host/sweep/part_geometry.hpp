@@ -33,7 +33,10 @@ struct PartGeometry {
     std::vector<Vec3> edge_normal;       // per triangle edge (3 t + k: edge k -> k+1): sum of both faces' normals
     std::vector<char> vertex_reliable;   // no sliver triangle around the vertex: its pseudo-normal is trustworthy
     std::vector<char> edge_reliable;     // per triangle edge, as edge_normal
-    bool closed = false;                 // watertight, consistently oriented and self-checked: inside-ness by pseudo-normals
+    // Every edge shared by exactly two triangles in opposite directions: the winding number is
+    // an integer, constant on each connected piece of space off the surface.
+    bool watertight = false;
+    bool closed = false;                 // watertight and self-checked: inside-ness by pseudo-normals
     Bvh bvh;
     std::vector<WindingMoment> moments;  // parallel to bvh.nodes
     std::vector<DeepPoint> deep;         // deepest first

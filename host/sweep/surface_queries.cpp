@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "sweep/bvh_visit.hpp"
+#include "sweep/triangle_pair.hpp"
+
 namespace cadmate {
 namespace {
 
@@ -128,24 +131,70 @@ ClosestHit closest_point(const PartGeometry& g, const Vec3& x, double max_dist) 
 void triangles_within(const PartGeometry& g, const Vec3& x, double r, std::vector<uint32_t>& out) {
     if (g.tri.empty()) return;
     const double r2 = r * r;
-    uint32_t stack[128];
-    int sp = 0;
-    stack[sp++] = 0;
-    while (sp > 0) {
-        const BvhNode& n = g.bvh.nodes[stack[--sp]];
-        if (box_distance_sq(n, x) > r2) continue;
-        if (n.leaf()) {
-            for (uint32_t i = n.first; i < n.first + n.count; ++i) {
-                const uint32_t t = g.bvh.prims[i];
-                const auto& tr = g.tri[t];
-                if (point_triangle_distance(x, g.v[tr[0]], g.v[tr[1]], g.v[tr[2]]) <= r) out.push_back(t);
-            }
-            continue;
+    visit_bvh(
+        g.bvh, [&](uint32_t, const BvhNode& n) { return box_distance_sq(n, x) <= r2; },
+        [&](uint32_t t) {
+            const auto& tr = g.tri[t];
+            if (point_triangle_distance(x, g.v[tr[0]], g.v[tr[1]], g.v[tr[2]]) <= r) out.push_back(t);
+            return true;
+        });
+}
+
+bool triangles_touching(const PartGeometry& g, const Vec3& a, const Vec3& b, const Vec3& c, double tau,
+                        std::vector<uint32_t>& out, size_t max_count) {
+    const Vec3 t[3] = {a, b, c};
+    const Vec3 lo = a.cwiseMin(b).cwiseMin(c).array() - tau, hi = a.cwiseMax(b).cwiseMax(c).array() + tau;
+    return visit_bvh(
+        g.bvh,
+        [&](uint32_t, const BvhNode& n) {
+            for (int k = 0; k < 3; ++k)
+                if (n.lo[k] > hi[k] || n.hi[k] < lo[k]) return false;
+            return true;
+        },
+        [&](uint32_t i) {
+            const auto& tr = g.tri[i];
+            const Vec3 s[3] = {g.v[tr[0]], g.v[tr[1]], g.v[tr[2]]};
+            for (int k = 0; k < 3; ++k)  // per-triangle box first: most leaf triangles miss
+                if (std::min({s[0][k], s[1][k], s[2][k]}) > hi[k] || std::max({s[0][k], s[1][k], s[2][k]}) < lo[k])
+                    return true;
+            if (triangles_separated(t, s, tau)) return true;
+            if (out.size() >= max_count) return false;
+            out.push_back(i);
+            return true;
+        });
+}
+
+double surface_distance_to_triangle(const PartGeometry& g, const Vec3& a, const Vec3& b, const Vec3& c, double cap,
+                                    double tau) {
+    const Vec3 t[3] = {a, b, c};
+    const Vec3 lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
+    double best = cap;
+    auto box_gap_sq = [&](const Vec3& l, const Vec3& h) {
+        double d2 = 0;
+        for (int k = 0; k < 3; ++k) {
+            const double e = std::max({0.0, l[k] - hi[k], lo[k] - h[k]});
+            d2 += e * e;
         }
-        if (sp + 2 > 128) continue;
-        stack[sp++] = n.first;
-        stack[sp++] = n.first + 1;
-    }
+        return d2;
+    };
+    visit_bvh(
+        g.bvh,
+        [&](uint32_t, const BvhNode& n) {
+            return box_gap_sq(Vec3(n.lo[0], n.lo[1], n.lo[2]), Vec3(n.hi[0], n.hi[1], n.hi[2])) < best * best;
+        },
+        [&](uint32_t i) {
+            const auto& tr = g.tri[i];
+            const Vec3 s[3] = {g.v[tr[0]], g.v[tr[1]], g.v[tr[2]]};
+            if (box_gap_sq(s[0].cwiseMin(s[1]).cwiseMin(s[2]), s[0].cwiseMax(s[1]).cwiseMax(s[2])) >= best * best)
+                return true;
+            if (!triangles_separated(t, s, tau)) {
+                best = 0;
+                return false;
+            }
+            best = std::min(best, disjoint_triangle_distance(t, s));
+            return true;
+        });
+    return best;
 }
 
 double winding_number_exact(const PartGeometry& g, const Vec3& x) {
@@ -157,31 +206,24 @@ double winding_number_exact(const PartGeometry& g, const Vec3& x) {
 double winding_number(const PartGeometry& g, const Vec3& x, double beta) {
     if (g.tri.empty()) return 0.0;
     double w = 0;
-    uint32_t stack[128];
-    int sp = 0;
-    stack[sp++] = 0;
-    while (sp > 0) {
-        const uint32_t ni = stack[--sp];
-        const BvhNode& n = g.bvh.nodes[ni];
-        const WindingMoment& m = g.moments[ni];
-        const Vec3 r = m.centroid - x;
-        const double dist = r.norm();
-        if (dist > beta * m.radius && m.radius > 0) {
-            // Dipole far field: the node's triangles seen from far act as one area-weighted normal.
-            w += m.normal_area.dot(r) / (dist * dist * dist);
-            continue;
-        }
-        if (n.leaf()) {
-            for (uint32_t i = n.first; i < n.first + n.count; ++i) {
-                const auto& t = g.tri[g.bvh.prims[i]];
-                w += solid_angle(g.v[t[0]] - x, g.v[t[1]] - x, g.v[t[2]] - x);
+    visit_bvh(
+        g.bvh,
+        [&](uint32_t ni, const BvhNode&) {
+            const WindingMoment& m = g.moments[ni];
+            const Vec3 r = m.centroid - x;
+            const double dist = r.norm();
+            if (dist > beta * m.radius && m.radius > 0) {
+                // Dipole far field: the node's triangles seen from far act as one area-weighted normal.
+                w += m.normal_area.dot(r) / (dist * dist * dist);
+                return false;
             }
-            continue;
-        }
-        if (sp + 2 > 128) continue;
-        stack[sp++] = n.first;
-        stack[sp++] = n.first + 1;
-    }
+            return true;
+        },
+        [&](uint32_t t) {
+            const auto& tr = g.tri[t];
+            w += solid_angle(g.v[tr[0]] - x, g.v[tr[1]] - x, g.v[tr[2]] - x);
+            return true;
+        });
     return w / (4.0 * M_PI);
 }
 

@@ -20,6 +20,18 @@ ClosestHit closest_point(const PartGeometry& g, const Vec3& x, double max_dist =
 // Appends to `out` every triangle whose distance to x is at most r.
 void triangles_within(const PartGeometry& g, const Vec3& x, double r, std::vector<uint32_t>& out);
 
+// Appends to `out` every triangle of g not provably disjoint from triangle (a, b, c)
+// (separating axes with rounding margin tau; see triangle_pair.hpp). Stops and
+// returns false once more than max_count would be listed. On a watertight mesh, an empty
+// list means the winding number is the same at every point of (a, b, c).
+bool triangles_touching(const PartGeometry& g, const Vec3& a, const Vec3& b, const Vec3& c, double tau,
+                        std::vector<uint32_t>& out, size_t max_count);
+
+// Distance from triangle (a, b, c) to g's surface, capped at `cap`; 0 when some triangle of
+// g is not provably disjoint from it (touching or crossing, see triangles_separated).
+double surface_distance_to_triangle(const PartGeometry& g, const Vec3& a, const Vec3& b, const Vec3& c, double cap,
+                                    double tau);
+
 // Exact distance from x to triangle (a, b, c) and the closest point on it.
 double point_triangle_distance(const Vec3& x, const Vec3& a, const Vec3& b, const Vec3& c, Vec3* closest = nullptr,
                                int* feature = nullptr);

@@ -87,6 +87,7 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
         const double bound = action_displacement_bound(act, moving->radius);
         const size_t n = std::max<size_t>(1, size_t(std::ceil(bound / opt.step)));
         const double per_step = bound / double(n);
+        tol.step = per_step;  // the same in dense and skipping sweeps: same pair verdicts
         for (size_t k = first_pose ? 0 : 1; k <= n; ++k) {
             ++local.poses;
             const double s = double(k) / double(n);
