@@ -1,0 +1,151 @@
+// Issue 3 acceptance run (a measurement, not a unit test: it takes minutes): score rollouts
+// with the dense sweep and with the default (skipping) sweep and count every move where the
+// two disagree on the collision flag or on the contact (action, s, other part). The
+// rollouts are the eight kinds of rollouts_around_gt (exact, small and large noise, broken
+// and partial responses) over synthetic assemblies and, optionally, a dataset.
+//   sweep_dense_check SEED COUNT PER_ASSEMBLY [DATASET_DIR PER_ASSEMBLY]
+// (COUNT synthetic assemblies of seed SEED, default synth options.)
+// Prints one JSON line per source and a summary line.
+#include <oneapi/tbb/parallel_for.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "data/dataset_io.hpp"
+#include "core/rng.hpp"
+#include "execute/execute.hpp"
+#include "sweep/sweep.hpp"
+#include "synth/synth.hpp"
+
+using namespace cadmate;
+
+namespace {
+
+struct Counts {
+    std::atomic<size_t> rollouts{0}, moves{0}, collided_dense{0}, collided_default{0}, mismatches{0};
+    std::atomic<uint64_t> poses_dense{0}, poses_default{0};
+    std::atomic<uint64_t> ns_dense{0}, ns_default{0};
+};
+
+bool same(const TurnCollision& x, const TurnCollision& y) {
+    if (x.collided != y.collided) return false;
+    if (!x.collided) return true;
+    return x.contact->action == y.contact->action && x.contact->s == y.contact->s && x.contact->with == y.contact->with;
+}
+
+// One random rollout of assembly a (see the header), as executed moves.
+Execution random_rollout(const Assembly& a, Rng& rng) {
+    std::vector<size_t> order;
+    for (size_t j = 0; j < a.parts.size(); ++j)
+        if (a.parts[j].id != a.base) order.push_back(j);
+    rng.shuffle(order);
+    const double scales[] = {0.02, 0.05, 0.1, 0.3};
+    const double scale = scales[rng.integer(0, 3)];
+    ParsedResponse r;
+    r.mode = ResponseMode::Plain;
+    for (size_t j : order) {
+        const Part& p = a.parts[j];
+        ParsedTurn turn;
+        turn.has_selection = true;
+        turn.well_formed = true;
+        turn.part_id = p.id;
+        const int n = int(rng.integer(1, 3));
+        Action total{};
+        for (int k = 0; k < 6; ++k) {
+            const double gt = k < 3 ? p.final_pose[k] - p.initial_pose[k] : wrap_angle(p.final_pose[k] - p.initial_pose[k]);
+            total[k] = gt + (k < 3 ? scale : 0.1 * scale) * rng.normal();
+        }
+        // Split the total into n actions with random weights (the last one takes the rest).
+        Action left = total;
+        for (int i = 0; i < n; ++i) {
+            const double w = i + 1 == n ? 1.0 : rng.uniform(0.2, 0.8);
+            Action act{};
+            for (int k = 0; k < 6; ++k) act[k] = w * left[k];
+            for (int k = 0; k < 6; ++k) left[k] -= act[k];
+            turn.actions.push_back(act);
+        }
+        r.turns.push_back(std::move(turn));
+    }
+    return execute_rollout(a, r);
+}
+
+void run(const Dataset& d, size_t per_assembly, uint64_t seed, Counts& c, const char* source) {
+    GeometryCache cache;
+    SweepOptions dense, skipping;
+    dense.dense = true;
+    const size_t total = d.assemblies.size() * per_assembly;
+    tbb::parallel_for(size_t(0), total, [&](size_t i) {
+        const Assembly& a = d.assemblies[i / per_assembly];
+        Rng rng = Rng::stream(seed, i, 0);
+        const Execution ex = random_rollout(a, rng);
+        const auto g = cache.get(a);
+        ++c.rollouts;
+        for (const ExecutedMove& mv : ex.moves) {
+            ++c.moves;
+            SweepStats sd, sk;
+            const auto t0 = std::chrono::steady_clock::now();
+            const TurnCollision x = sweep_move(a, *g, mv, dense, &sd);
+            const auto t1 = std::chrono::steady_clock::now();
+            const TurnCollision y = sweep_move(a, *g, mv, skipping, &sk);
+            const auto t2 = std::chrono::steady_clock::now();
+            c.ns_dense += uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count());
+            c.ns_default += uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(t2 - t1).count());
+            c.poses_dense += sd.checked;
+            c.poses_default += sk.checked;
+            c.collided_dense += x.collided;
+            c.collided_default += y.collided;
+            if (!same(x, y)) {
+                ++c.mismatches;
+                std::fprintf(stderr, "mismatch: %s %s rollout %zu part %s\n", source, a.id.c_str(), i % per_assembly,
+                             a.parts[mv.part].id.c_str());
+            }
+        }
+    });
+}
+
+void print(const char* source, const Counts& c, double secs) {
+    std::printf("{\"source\": \"%s\", \"rollouts\": %zu, \"moves\": %zu, \"collided_dense\": %zu, "
+                "\"collided_default\": %zu, \"mismatches\": %zu, \"checked_poses_dense\": %llu, "
+                "\"checked_poses_default\": %llu, \"sweep_seconds_dense\": %.2f, \"sweep_seconds_default\": %.2f, "
+                "\"wall_seconds\": %.1f}\n",
+                source, c.rollouts.load(), c.moves.load(), c.collided_dense.load(), c.collided_default.load(),
+                c.mismatches.load(), (unsigned long long)c.poses_dense.load(), (unsigned long long)c.poses_default.load(),
+                double(c.ns_dense.load()) * 1e-9, double(c.ns_default.load()) * 1e-9, secs);
+    std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    if (argc < 4) {
+        std::fprintf(stderr, "usage: %s SEED COUNT PER_ASSEMBLY [DATASET_DIR PER_ASSEMBLY]\n", argv[0]);
+        return 2;
+    }
+    const uint64_t seed = std::strtoull(argv[1], nullptr, 10);
+    Dataset synth;
+    SynthOptions so;
+    so.seed = seed;
+    so.count = size_t(std::atoi(argv[2]));
+    synth.assemblies = synth_dataset(so);
+    synth.reindex();
+    Counts cs;
+    auto t0 = std::chrono::steady_clock::now();
+    run(synth, size_t(std::atoi(argv[3])), seed, cs, "synthetic");
+    print("synthetic", cs, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (argc >= 6) {
+        Dataset real = load_dataset(argv[4]);
+        std::vector<Assembly> kept;
+        for (auto& a : real.assemblies)
+            if (a.has_order) kept.push_back(std::move(a));
+        real.assemblies = std::move(kept);
+        real.reindex();
+        Counts cr;
+        t0 = std::chrono::steady_clock::now();
+        run(real, size_t(std::atoi(argv[5])), seed, cr, "real");
+        print("real", cr, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    return 0;
+}
