@@ -7,7 +7,7 @@ if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 PACKAGES=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libtbb-dev libembree-dev
-  libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libtinyobjloader-dev
+  libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libtinyobjloader-dev libnanoflann-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
 )

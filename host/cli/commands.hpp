@@ -18,5 +18,6 @@ Runner add_reward(CLI::App& app);
 Runner add_synth(CLI::App& app);
 Runner add_filter(CLI::App& app);
 Runner add_validate(CLI::App& app);
+Runner add_eval(CLI::App& app);
 
 }  // namespace cadmate::cli
