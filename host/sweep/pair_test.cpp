@@ -42,7 +42,13 @@ public:
                 Vec3 centre = Vec3::Zero();
                 for (uint32_t i = n.first; i < n.first + n.count && np + 3 <= 24; ++i)
                     for (int k = 0; k < 3; ++k) centre += (pts[np++] = map(X_.v[X_.tri[X_.bvh.prims[i]][k]]));
-                // (A watertight Y has the cheaper per-triangle disjointness certificate.)
+                if (Y_.watertight && !separation_wanted() && n.count > 1 && np == int(3 * n.count) &&
+                    leaf_outside(n, pts)) {
+                    ++patches;
+                    contact = true;
+                    continue;
+                }
+                // (A watertight Y has the cheaper disjointness certificates.)
                 if (!Y_.watertight && n.count > 1 && np == int(3 * n.count)) {
                     centre /= np;
                     double rho = 0;
@@ -246,6 +252,53 @@ private:
         const Vec3 v = (kShift * tol_.eps) * n;
         touching_.clear();
         if (!triangles_touching(Y_, a + v, b + v, c + v, kSeparationTau, touching_, 0)) return false;
+        return !inside(Y_, g + v);
+    }
+
+    // outside_certificate for a whole leaf at once (its triangles, mapped, in pts): when the
+    // leaf's triangles are connected through shared vertices, surface-disjoint triangles (or
+    // the leaf shifted by one common v) share one side of Y, so a single inside-ness query
+    // decides the whole leaf instead of one closest-point query per triangle.
+    bool leaf_outside(const BvhNode& n, const Vec3* pts) {
+        const uint32_t count = n.count;
+        // Connected: every triangle reaches the first through shared vertex indices.
+        uint32_t reached = 1;  // bit mask
+        for (bool grew = true; grew;) {
+            grew = false;
+            for (uint32_t i = 0; i < count; ++i) {
+                if (reached >> i & 1) continue;
+                const auto& ti = X_.tri[X_.bvh.prims[n.first + i]];
+                for (uint32_t j = 0; j < count && !(reached >> i & 1); ++j) {
+                    if (!(reached >> j & 1)) continue;
+                    const auto& tj = X_.tri[X_.bvh.prims[n.first + j]];
+                    for (int a = 0; a < 3; ++a)
+                        for (int b = 0; b < 3; ++b)
+                            if (ti[a] == tj[b]) reached |= 1u << i;
+                }
+                grew = grew || (reached >> i & 1);
+            }
+        }
+        if (reached != (1u << count) - 1) return false;
+        touching_.clear();
+        for (uint32_t i = 0; i < count; ++i)
+            if (!triangles_touching(Y_, pts[3 * i], pts[3 * i + 1], pts[3 * i + 2], kSeparationTau, touching_,
+                                    kMaxTouching))
+                return false;
+        const Vec3 g = (pts[0] + pts[1] + pts[2]) / 3.0;
+        if (touching_.empty()) return !inside(Y_, g);
+        Vec3 dir = Vec3::Zero();
+        for (uint32_t t : touching_) dir += Y_.normal[t];
+        if (!(dir.norm() > 1e-9)) return false;
+        dir.normalize();
+        for (uint32_t t : touching_)
+            if (Y_.normal[t].dot(dir) <= 0.05) return false;
+        const Vec3 v = (kShift * tol_.eps) * dir;
+        for (uint32_t i = 0; i < count; ++i) {
+            touching_.clear();
+            if (!triangles_touching(Y_, pts[3 * i] + v, pts[3 * i + 1] + v, pts[3 * i + 2] + v, kSeparationTau,
+                                    touching_, 0))
+                return false;
+        }
         return !inside(Y_, g + v);
     }
 
