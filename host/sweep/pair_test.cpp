@@ -140,7 +140,7 @@ private:
                 separation = std::min(separation, d - rho);
                 return -1;
             }
-            if (d - rho > tol_.eps - tol_.delta) {
+            if (d - rho > tol_.eps) {
                 depth = d - rho;
                 return +1;
             }
@@ -176,11 +176,11 @@ private:
                 separation = std::min(separation, d - rho);
                 return false;
             }
-            if (d > tol_.eps - tol_.delta) {
+            if (d > tol_.eps) {
                 depth = d;
                 return true;
             }
-        } else if (d > tol_.eps - tol_.delta && g_inside) {
+        } else if (d > tol_.eps && g_inside) {
             depth = d;
             return true;
         }
@@ -447,7 +447,7 @@ PairResult test_pair(const PartGeometry& A, const RigidTransform& TA, const Part
             contained = true;
             const double dy = closest_point(Y, y).dist;
             const double shared = std::min(dp.depth, dy);
-            if (shared > tol.eps - tol.delta) {
+            if (shared > tol.eps) {
                 res.collide = true;
                 res.depth = std::max(res.depth, shared);
                 return true;

@@ -10,7 +10,8 @@
 // surface points (the depth at one of its points) and upper bounds (depth(c) + rho; for a
 // triangle also max over its vertices of the distance to the triangle of the other part
 // closest to c, valid because distance to a convex set is convex). A patch is decided when
-// its lower bound exceeds eps - delta (collide) or its upper bound is below eps + delta
+// its lower bound exceeds eps (collide: a depth above eps is found, so the exact verdict) or its
+// upper bound is below eps + delta
 // (clear); otherwise it is split (BVH children, then longest-edge bisection of triangles),
 // which terminates once rho < delta. D is probed at the deep interior points of each part.
 #pragma once
@@ -30,7 +31,7 @@ struct PairTolerance {
 
 struct PairResult {
     bool collide = false;
-    // collide: the depth found (a lower bound of max(P, D), > eps - delta).
+    // collide: the depth found (a lower bound of max(P, D), > eps).
     double depth = 0;
     // !collide: every rigid motion of A (or B) that moves no point more than `clearance`
     // keeps max(P, D) < eps - delta (0 when the surfaces are in contact).
