@@ -41,6 +41,10 @@ find_package(TBB REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(Threads REQUIRED)
+# Headless rendering (SPEC 8): OSMesa (Mesa's software OpenGL, no display) and libpng.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_package(PNG REQUIRED)
 
 if(CADMATE_FUZZ)
   # The engine itself is instrumented for coverage and sanitizers, not just the harness.
@@ -64,6 +68,7 @@ target_compile_definitions(cadmate_engine PUBLIC
 target_link_libraries(cadmate_engine PUBLIC
   Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt TBB::tbb
   tinyobjloader::tinyobjloader embree Threads::Threads)
+target_link_libraries(cadmate_engine PUBLIC PkgConfig::OSMESA PNG::PNG)
 
 # --- the CLI ------------------------------------------------------------------------------
 file(GLOB CADMATE_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/host/cli/*.cpp)

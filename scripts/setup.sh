@@ -10,6 +10,7 @@ PACKAGES=(
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libtinyobjloader-dev libnanoflann-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
+  libosmesa6-dev libpng-dev
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -18,6 +18,8 @@ Runner add_reward(CLI::App& app);
 Runner add_synth(CLI::App& app);
 Runner add_filter(CLI::App& app);
 Runner add_validate(CLI::App& app);
+Runner add_render(CLI::App& app);
+Runner add_report(CLI::App& app);
 Runner add_eval(CLI::App& app);
 
 }  // namespace cadmate::cli

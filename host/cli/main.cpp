@@ -28,6 +28,8 @@ int main(int argc, char** argv) {
     reg(cadmate::cli::add_synth, "synth", "Write a procedural synthetic dataset");
     reg(cadmate::cli::add_filter, "filter", "pass@k data filter over a rewards JSONL");
     reg(cadmate::cli::add_validate, "validate", "Load a dataset, print its errors and warnings");
+    reg(cadmate::cli::add_render, "render", "Render an assembly and a rollout headless (SPEC 8): reference, views, parts, animation");
+    reg(cadmate::cli::add_report, "report", "Static HTML report of a rewards JSONL, with images");
     reg(cadmate::cli::add_eval, "eval", "Evaluation metrics of SPEC 7 (CD, PA, MMD) for rollouts or poses");
 
     try {
