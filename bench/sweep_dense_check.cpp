@@ -4,7 +4,9 @@
 // rollouts are the eight kinds of rollouts_around_gt (exact, small and large noise, broken
 // and partial responses) over synthetic assemblies and, optionally, a dataset.
 //   sweep_dense_check SEED COUNT PER_ASSEMBLY [DATASET_DIR PER_ASSEMBLY]
-// (COUNT synthetic assemblies of seed SEED, default synth options.)
+// (COUNT synthetic assemblies of seed SEED, default synth options; the environment variables
+// CADMATE_CHECK_PARTS=MIN-MAX and CADMATE_CHECK_SEGMENTS=K make them smaller, so a 10k-rollout
+// run fits a small machine: the skipping logic under test does not depend on mesh size.)
 // Prints one JSON line per source and a summary line.
 #include <oneapi/tbb/parallel_for.h>
 
@@ -129,6 +131,13 @@ int main(int argc, char** argv) {
     SynthOptions so;
     so.seed = seed;
     so.count = size_t(std::atoi(argv[2]));
+    if (const char* parts = std::getenv("CADMATE_CHECK_PARTS")) {
+        if (std::sscanf(parts, "%d-%d", &so.min_parts, &so.max_parts) != 2) {
+            std::fprintf(stderr, "CADMATE_CHECK_PARTS must be MIN-MAX, got '%s'\n", parts);
+            return 2;
+        }
+    }
+    if (const char* seg = std::getenv("CADMATE_CHECK_SEGMENTS")) so.segments = std::atoi(seg);
     synth.assemblies = synth_dataset(so);
     synth.reindex();
     Counts cs;

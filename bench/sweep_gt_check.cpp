@@ -2,7 +2,8 @@
 // sweep the GT trajectory of every movable part of synthetic assemblies (or of a dataset
 // with trajectories) with the collision engine, and the same trajectories shifted sideways
 // by 3 eps during insertion; print one JSON line per assembly and a summary.
-//   sweep_gt_check synth SEED COUNT     |     sweep_gt_check dataset DIR
+//   sweep_gt_check synth SEED COUNT [FIRST]     |     sweep_gt_check dataset DIR
+// (FIRST: start at that assembly index, to resume a long run; the assemblies are the same.)
 #include <oneapi/tbb/parallel_for.h>
 
 #include <atomic>
@@ -50,7 +51,8 @@ int main(int argc, char** argv) {
         SynthOptions so;
         so.seed = std::strtoull(argv[2], nullptr, 10);
         so.count = std::atoi(argv[3]);
-        assemblies = synth_dataset(so);
+        const int first = argc >= 5 ? std::atoi(argv[4]) : 0;
+        for (int i = std::max(0, first); i < so.count; ++i) assemblies.push_back(synth_assembly(so, i));
     } else {
         Dataset d = load_dataset(argv[2]);
         for (auto& a : d.assemblies)
