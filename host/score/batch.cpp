@@ -11,11 +11,13 @@
 
 namespace cadmate {
 
-RolloutResult score_record(const Dataset& dataset, const RolloutRecord& rec, const BatchOptions& opt) {
-    RolloutResult res;
+namespace {
+
+// The record's assembly, or the reason it cannot be scored (in res.error).
+const Assembly* find_assembly(const Dataset& dataset, const RolloutRecord& rec, RolloutResult& res) {
     if (!rec.error.empty()) {
         res.error = rec.error;
-        return res;
+        return nullptr;
     }
     const Assembly* a = dataset.find(rec.assembly);
     if (!a) {
@@ -23,15 +25,63 @@ RolloutResult score_record(const Dataset& dataset, const RolloutRecord& rec, con
         res.error = f != dataset.failed.end()
                         ? "line " + std::to_string(rec.line) + ": assembly " + rec.assembly + " failed to load: " + f->second
                         : "line " + std::to_string(rec.line) + ": unknown assembly " + rec.assembly;
-        return res;
     }
+    return a;
+}
+
+void finish(const Assembly& a, const Execution& ex, const std::vector<TurnCollision>* collisions,
+            const BatchOptions& opt, RolloutResult& res) {
+    res.score = score_rollout(a, ex, opt.config, opt.collisions.on ? collisions : nullptr);
+    res.errors = ex.errors;
+    res.ok = true;
+}
+
+// parse + execute everything, one batched sweep, then score (BatchOptions::batch_sweep).
+void score_batch_phased(const Dataset& dataset, const std::vector<RolloutRecord>& rollouts, const BatchOptions& opt,
+                        std::vector<RolloutResult>& results) {
+    std::vector<const Assembly*> assemblies(rollouts.size(), nullptr);
+    std::vector<Execution> executions(rollouts.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, rollouts.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            assemblies[i] = find_assembly(dataset, rollouts[i], results[i]);
+            if (assemblies[i]) executions[i] = execute_rollout(*assemblies[i], parse_record(rollouts[i]));
+        }
+    });
+    std::vector<const Assembly*> a_in;
+    std::vector<const Execution*> e_in;
+    std::vector<size_t> which;
+    for (size_t i = 0; i < rollouts.size(); ++i)
+        if (assemblies[i]) {
+            a_in.push_back(assemblies[i]);
+            e_in.push_back(&executions[i]);
+            which.push_back(i);
+        }
+    const std::vector<std::vector<TurnCollision>> swept = opt.batch_sweep(a_in, e_in);
+    std::atomic<size_t> done{0};
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, which.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t k = r.begin(); k != r.end(); ++k) finish(*a_in[k], *e_in[k], &swept[k], opt, results[which[k]]);
+        const size_t d = done.fetch_add(r.size()) + r.size();
+        if (opt.progress) opt.progress(d);
+    });
+}
+
+}  // namespace
+
+RolloutResult score_record(const Dataset& dataset, const RolloutRecord& rec, const BatchOptions& opt) {
+    RolloutResult res;
+    const Assembly* a = find_assembly(dataset, rec, res);
+    if (!a) return res;
     const ParsedResponse parsed = parse_record(rec);
     const Execution ex = execute_rollout(*a, parsed);
     std::vector<TurnCollision> collisions;
-    if (opt.collisions.on) collisions = opt.sweep(*a, ex);
-    res.score = score_rollout(*a, ex, opt.config, opt.collisions.on ? &collisions : nullptr);
-    res.errors = ex.errors;
-    res.ok = true;
+    if (opt.collisions.on) {
+        if (opt.sweep) {
+            collisions = opt.sweep(*a, ex);
+        } else {
+            collisions = opt.batch_sweep({a}, {&ex}).front();
+        }
+    }
+    finish(*a, ex, &collisions, opt, res);
     return res;
 }
 
@@ -41,12 +91,16 @@ std::vector<RolloutResult> score_batch(const Dataset& dataset, const std::vector
     std::unique_ptr<tbb::global_control> limit;
     if (opt.threads > 0)
         limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, opt.threads);
-    std::atomic<size_t> done{0};
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, rollouts.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i != r.end(); ++i) results[i] = score_record(dataset, rollouts[i], opt);
-        const size_t d = done.fetch_add(r.size()) + r.size();
-        if (opt.progress) opt.progress(d);
-    });
+    if (opt.collisions.on && opt.batch_sweep) {
+        score_batch_phased(dataset, rollouts, opt, results);
+    } else {
+        std::atomic<size_t> done{0};
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, rollouts.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i != r.end(); ++i) results[i] = score_record(dataset, rollouts[i], opt);
+            const size_t d = done.fetch_add(r.size()) + r.size();
+            if (opt.progress) opt.progress(d);
+        });
+    }
 
     std::vector<std::string> groups(rollouts.size());
     std::vector<double> rewards(rollouts.size(), 0.0);

@@ -14,6 +14,9 @@ namespace cadmate {
 
 // Sweeps every move of an execution; returns one TurnCollision per Execution::moves entry.
 using SweepFunction = std::function<std::vector<TurnCollision>(const Assembly&, const Execution&)>;
+// Sweeps the moves of many executions at once (the GPU path): one vector per execution.
+using BatchSweepFunction = std::function<std::vector<std::vector<TurnCollision>>(
+    const std::vector<const Assembly*>&, const std::vector<const Execution*>&)>;
 
 struct CollisionSettings {
     bool on = false;
@@ -25,7 +28,10 @@ struct CollisionSettings {
 struct BatchOptions {
     RewardConfig config;
     CollisionSettings collisions;
-    SweepFunction sweep;                        // required when collisions.on
+    SweepFunction sweep;                        // required when collisions.on (unless batch_sweep)
+    // When set (collisions.on), score_batch parses and executes every rollout first, sweeps
+    // all their moves in one call, then scores: the GPU engine's shape.
+    BatchSweepFunction batch_sweep;
     int threads = 0;                            // 0 = all hardware threads
     std::function<void(size_t done)> progress;  // called from worker threads (thread-safe callee)
 };

@@ -10,15 +10,9 @@
 #include <vector>
 
 #include "core/mesh.hpp"
+#include "sweep/hd/hd_geometry.hpp"  // BvhNode
 
 namespace cadmate {
-
-struct BvhNode {
-    float lo[3], hi[3];
-    uint32_t first = 0;  // inner: index of the left child (right = first + 1); leaf: first prim
-    uint32_t count = 0;  // 0 = inner node, else number of prims in the leaf
-    bool leaf() const { return count != 0; }
-};
 
 struct Bvh {
     std::vector<BvhNode> nodes;

@@ -14,31 +14,15 @@
 // upper bound is below eps + delta
 // (clear); otherwise it is split (BVH children, then longest-edge bisection of triangles),
 // which terminates once rho < delta. D is probed at the deep interior points of each part.
+// The code is in sweep/hd/hd_pair_test.hpp, compiled for the CPU here and for the GPU by
+// kernels/sweep/, so both engines reach bit-identical verdicts on identical transforms.
 #pragma once
 
 #include "core/pose.hpp"
+#include "sweep/hd/hd_pair_test.hpp"  // PairTolerance, PairResult
 #include "sweep/part_geometry.hpp"
 
 namespace cadmate {
-
-struct PairTolerance {
-    double eps = 0.01;
-    double delta = 0.0025;  // <= eps / 4
-    // The sweep's displacement between checked poses: separation bounds are refined only as
-    // far as they can let the sweep skip poses (0: the clearance is not wanted).
-    double step = 0;
-};
-
-struct PairResult {
-    bool collide = false;
-    // collide: the depth found (a lower bound of max(P, D), > eps).
-    double depth = 0;
-    // !collide: every rigid motion of A (or B) that moves no point more than `clearance`
-    // keeps max(P, D) < eps - delta (0 when the surfaces are in contact).
-    double clearance = 0;
-    // Work counters (for benchmarks).
-    uint64_t patches = 0;
-};
 
 // A at pose TA, B at pose TB (part-local -> world).
 PairResult test_pair(const PartGeometry& A, const RigidTransform& TA, const PartGeometry& B, const RigidTransform& TB,

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cstddef>
 #include <unordered_map>
 
 #include "sweep/surface_queries.hpp"
@@ -117,6 +118,43 @@ void self_check_inside(PartGeometry& g) {
 }
 
 }  // namespace
+
+// view() hands PartGeometry's Eigen-typed arrays to the shared code as plain structs.
+static_assert(sizeof(Vec3) == sizeof(hd::V3) && alignof(hd::V3) <= alignof(Vec3));
+static_assert(sizeof(std::array<uint32_t, 3>) == sizeof(hd::Tri3));
+static_assert(sizeof(WindingMoment) == sizeof(hd::Moment) && offsetof(WindingMoment, radius) == offsetof(hd::Moment, radius));
+static_assert(sizeof(DeepPoint) == sizeof(hd::Deep) && offsetof(DeepPoint, depth) == offsetof(hd::Deep, depth));
+
+hd::GeomView view(const PartGeometry& g) {
+    hd::GeomView v;
+    v.v = reinterpret_cast<const hd::V3*>(g.v.data());
+    v.tri = reinterpret_cast<const hd::Tri3*>(g.tri.data());
+    v.normal = reinterpret_cast<const hd::V3*>(g.normal.data());
+    v.vertex_normal = reinterpret_cast<const hd::V3*>(g.vertex_normal.data());
+    v.edge_normal = reinterpret_cast<const hd::V3*>(g.edge_normal.data());
+    v.vertex_reliable = reinterpret_cast<const uint8_t*>(g.vertex_reliable.data());
+    v.edge_reliable = reinterpret_cast<const uint8_t*>(g.edge_reliable.data());
+    v.nodes = g.bvh.nodes.data();
+    v.prims = g.bvh.prims.data();
+    v.moments = reinterpret_cast<const hd::Moment*>(g.moments.data());
+    v.deep = reinterpret_cast<const hd::Deep*>(g.deep.data());
+    v.num_tri = uint32_t(g.tri.size());
+    v.num_nodes = uint32_t(g.tri.empty() ? 0 : g.bvh.nodes.size());
+    v.num_deep = uint32_t(g.deep.size());
+    v.box_lo = to_hd(g.box.lo);
+    v.box_hi = to_hd(g.box.hi);
+    v.watertight = g.watertight;
+    v.closed = g.closed;
+    return v;
+}
+
+hd::Rigid to_hd(const RigidTransform& T) {
+    hd::Rigid r;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) r.R.m[3 * i + j] = T.R(i, j);
+    r.t = to_hd(T.t);
+    return r;
+}
 
 std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
     auto g = std::make_shared<PartGeometry>();

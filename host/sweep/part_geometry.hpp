@@ -10,6 +10,7 @@
 #include "core/mesh.hpp"
 #include "core/pose.hpp"
 #include "sweep/bvh.hpp"
+#include "sweep/hd/hd_geometry.hpp"
 
 namespace cadmate {
 
@@ -45,5 +46,14 @@ struct PartGeometry {
 };
 
 std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh);
+
+// The flat-array view the pair test reads (host and device share that code). Points into g,
+// which must outlive it.
+hd::GeomView view(const PartGeometry& g);
+
+// Eigen's 3-vectors as the plain structs of the shared code (same layout: three doubles).
+inline hd::V3 to_hd(const Vec3& x) { return hd::V3{x.x(), x.y(), x.z()}; }
+inline Vec3 from_hd(const hd::V3& x) { return Vec3(x.x, x.y, x.z); }
+hd::Rigid to_hd(const RigidTransform& T);
 
 }  // namespace cadmate

@@ -2,13 +2,13 @@
 
 #include <cmath>
 
+#include "sweep/hd/hd_pair_test.hpp"
+#include "sweep/hd/hd_pose.hpp"
+
 namespace cadmate {
 
 double action_displacement_bound(const Action& a, double radius) {
-    // Point displacement <= |dt| + theta * |x|, and the rotation angle between the start and
-    // end of an Euler-linear action is at most |drx| + |dry| + |drz| (one factor at a time).
-    const double dt = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-    return dt + (std::abs(a[3]) + std::abs(a[4]) + std::abs(a[5])) * radius;
+    return hd::action_displacement_bound(a.data(), radius);
 }
 
 std::shared_ptr<const AssemblyGeometry> GeometryCache::get(const Assembly& a) {
@@ -46,15 +46,15 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
     // The parts to check against, at their poses when the move starts.
     struct Other {
         int part;
-        const PartGeometry* geom;
-        RigidTransform T;
+        hd::GeomView geom;
+        hd::Rigid T;
         double budget = -1;  // displacement still proven safe; < 0 forces a test
     };
     std::vector<Other> others;
     for (size_t j = 0; j < a.parts.size(); ++j) {
         if (int(j) == mv.part || !g[j]) continue;
         if (!opt.collide_with_all && !mv.placed[j]) continue;
-        others.push_back({int(j), g[j].get(), pose_transform(mv.world[j])});
+        others.push_back({int(j), view(*g[j]), hd::pose_rigid(mv.world[j].data())});
     }
 
     PairTolerance tol;
@@ -64,10 +64,11 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
     // Tests the pairs due at one pose (dense: every pair). The contact is the lowest-index
     // colliding part: a pair skipped here is proven max(P, D) < eps - delta, which dense
     // also reports clear, so both sweeps name the same contact at the same pose.
-    auto test_pairs = [&](const RigidTransform& T, size_t action, double s) {
+    const hd::GeomView moving_view = view(*moving);
+    auto test_pairs = [&](const hd::Rigid& T, size_t action, double s) {
         for (Other& o : others) {
             if (!opt.dense && o.budget > 0) continue;
-            const PairResult r = test_pair(*moving, T, *o.geom, o.T, tol);
+            const PairResult r = hd::test_pair(moving_view, T, o.geom, o.T, tol);
             ++local.pair_tests;
             local.patches += r.patches;
             if (r.collide) {
@@ -85,7 +86,7 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
     for (size_t ai = 0; ai < mv.actions.size() && !out.collided; ++ai) {
         const Action& act = mv.actions[ai];
         const double bound = action_displacement_bound(act, moving->radius);
-        const size_t n = std::max<size_t>(1, size_t(std::ceil(bound / opt.step)));
+        const size_t n = size_t(hd::action_steps(bound, opt.step));
         const double per_step = bound / double(n);
         tol.step = per_step;  // the same in dense and skipping sweeps: same pair verdicts
         for (size_t k = first_pose ? 0 : 1; k <= n; ++k) {
@@ -98,7 +99,9 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
             first_pose = false;
             if (!need) continue;
             ++local.checked;
-            const RigidTransform T = pose_transform(lerp_action(start, act, s));
+            Pose at;
+            hd::lerp_pose(start.data(), act.data(), s, at.data());
+            const hd::Rigid T = hd::pose_rigid(at.data());
             const bool hit = test_pairs(T, ai, s);
             if (hit) break;
         }

@@ -1,5 +1,12 @@
 #include "sweep/sweep_rollout.hpp"
 
+#include <stdexcept>
+
+#include "sweep/flat_moves.hpp"
+#if defined(CADMATE_HAVE_CUDA)
+#include "kernels/sweep/gpu_sweep.hpp"
+#endif
+
 namespace cadmate {
 
 SweepFunction make_sweep_function(GeometryCache& cache, const SweepOptions& options, SweepTotals* totals) {
@@ -18,6 +25,39 @@ SweepFunction make_sweep_function(GeometryCache& cache, const SweepOptions& opti
         }
         return out;
     };
+}
+
+BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const SweepOptions& options,
+                                                 SweepTotals* totals) {
+#if defined(CADMATE_HAVE_CUDA)
+    return [&cache, options, totals](const std::vector<const Assembly*>& assemblies,
+                                     const std::vector<const Execution*>& executions) {
+        std::vector<std::shared_ptr<const AssemblyGeometry>> geometry(assemblies.size());
+        std::vector<SweepMoveRef> refs;
+        for (size_t i = 0; i < assemblies.size(); ++i) {
+            geometry[i] = cache.get(*assemblies[i]);
+            for (const ExecutedMove& mv : executions[i]->moves) refs.push_back({assemblies[i], geometry[i].get(), &mv});
+        }
+        gpu::GpuSweepStats stats;
+        const std::vector<TurnCollision> flat = gpu::sweep_moves_cuda(refs, options, &stats);
+        std::vector<std::vector<TurnCollision>> out(assemblies.size());
+        size_t k = 0;
+        for (size_t i = 0; i < assemblies.size(); ++i)
+            for (size_t m = 0; m < executions[i]->moves.size(); ++m) out[i].push_back(flat[k++]);
+        if (totals) {
+            totals->poses += stats.poses;
+            totals->checked += stats.tested;  // (pose, part) items tested
+            totals->pair_tests += stats.tested;
+            totals->sweeps += refs.size();
+        }
+        return out;
+    };
+#else
+    (void)cache;
+    (void)options;
+    (void)totals;
+    throw std::runtime_error("this build has no CUDA kernels (configure with a CUDA toolkit for --device cuda)");
+#endif
 }
 
 }  // namespace cadmate

@@ -17,4 +17,9 @@ struct SweepTotals {
 // The returned function is thread-safe; `cache` and `totals` must outlive it.
 SweepFunction make_sweep_function(GeometryCache& cache, const SweepOptions& options, SweepTotals* totals);
 
+// The GPU engine: every move of the batch in one call (builds with CUDA only; throws
+// std::runtime_error elsewhere). Same results as make_sweep_function's.
+BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const SweepOptions& options,
+                                                 SweepTotals* totals);
+
 }  // namespace cadmate

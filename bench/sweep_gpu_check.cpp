@@ -1,0 +1,132 @@
+// Issue 5 acceptance run on the device machine (a measurement, not a unit test): random
+// rollouts (synth/random_rollout.hpp) over synthetic assemblies and optionally a dataset,
+// swept by the CPU engine (all cores, default skipping sweep) and by the GPU engine; counts
+// every move where they differ in the flag, the contact's action, s or part, or the depth's
+// bits. With CADMATE_CHECK_DENSE=1 the CPU dense sweep runs too and is compared with the
+// CPU default (issue 3's parity). Prints one JSON line per source.
+//   sweep_gpu_check SEED COUNT PER_ASSEMBLY [DATASET_DIR PER_ASSEMBLY]
+// CADMATE_CHECK_PARTS=MIN-MAX and CADMATE_CHECK_SEGMENTS=K shape the synthetic assemblies.
+#include <oneapi/tbb/parallel_for.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "data/dataset_io.hpp"
+#include "sweep/flat_moves.hpp"
+#include "synth/random_rollout.hpp"
+#include "synth/synth.hpp"
+#if defined(CADMATE_HAVE_CUDA)
+#include "kernels/sweep/gpu_sweep.hpp"
+#endif
+
+using namespace cadmate;
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+bool same(const TurnCollision& x, const TurnCollision& y) {
+    if (x.collided != y.collided) return false;
+    if (!x.collided) return true;
+    return x.contact->action == y.contact->action && x.contact->s == y.contact->s &&
+           x.contact->with == y.contact->with && x.contact->depth == y.contact->depth;
+}
+
+int run(std::vector<Assembly> assemblies, size_t per, uint64_t seed, const char* source, bool dense) {
+#if defined(CADMATE_HAVE_CUDA)
+    GeometryCache cache;
+    std::vector<std::shared_ptr<const AssemblyGeometry>> geometry(assemblies.size());
+    tbb::parallel_for(size_t(0), assemblies.size(), [&](size_t i) { geometry[i] = cache.get(assemblies[i]); });
+    std::vector<Execution> ex(assemblies.size() * per);
+    for (size_t e = 0; e < ex.size(); ++e) {
+        Rng rng = Rng::stream(seed, e / per, e % per);
+        ex[e] = random_rollout(assemblies[e / per], rng);
+    }
+    std::vector<SweepMoveRef> refs;
+    for (size_t e = 0; e < ex.size(); ++e)
+        for (const ExecutedMove& mv : ex[e].moves) refs.push_back({&assemblies[e / per], geometry[e / per].get(), &mv});
+    SweepOptions opt, dense_opt;
+    dense_opt.dense = true;
+
+    auto t0 = std::chrono::steady_clock::now();
+    gpu::GpuSweepStats st;
+    const std::vector<TurnCollision> g = gpu::sweep_moves_cuda(refs, opt, &st);
+    const double gpu_s = seconds_since(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    std::vector<TurnCollision> c(refs.size());
+    tbb::parallel_for(size_t(0), refs.size(), [&](size_t i) {
+        c[i] = sweep_move(*refs[i].assembly, *refs[i].geometry, *refs[i].move, opt);
+    });
+    const double cpu_s = seconds_since(t0);
+
+    size_t mismatches = 0, collided = 0, dense_mismatches = 0;
+    double dense_s = 0;
+    for (size_t i = 0; i < refs.size(); ++i) {
+        collided += c[i].collided;
+        if (!same(c[i], g[i])) {
+            ++mismatches;
+            if (mismatches <= 10)
+                std::fprintf(stderr, "mismatch: %s move %zu part %s cpu %d gpu %d\n", refs[i].assembly->id.c_str(), i,
+                             refs[i].assembly->parts[refs[i].move->part].id.c_str(), int(c[i].collided),
+                             int(g[i].collided));
+        }
+    }
+    if (dense) {
+        t0 = std::chrono::steady_clock::now();
+        std::vector<TurnCollision> d(refs.size());
+        tbb::parallel_for(size_t(0), refs.size(), [&](size_t i) {
+            d[i] = sweep_move(*refs[i].assembly, *refs[i].geometry, *refs[i].move, dense_opt);
+        });
+        dense_s = seconds_since(t0);
+        for (size_t i = 0; i < refs.size(); ++i) dense_mismatches += !same(c[i], d[i]);
+    }
+    std::printf("{\"source\": \"%s\", \"rollouts\": %zu, \"moves\": %zu, \"collided\": %zu, \"gpu_cpu_mismatches\": %zu, "
+                "\"cpu_dense_default_mismatches\": %s, \"gpu_seconds\": %.3f, \"gpu_upload_ms\": %.1f, "
+                "\"gpu_integrate_ms\": %.1f, \"gpu_sweep_ms\": %.1f, \"gpu_download_ms\": %.1f, \"poses\": %llu, "
+                "\"items\": %llu, \"items_tested\": %llu, \"cpu_seconds\": %.3f, \"cpu_threads\": %d, "
+                "\"cpu_dense_seconds\": %.3f, \"speedup\": %.2f}\n",
+                source, ex.size(), refs.size(), collided, mismatches,
+                dense ? std::to_string(dense_mismatches).c_str() : "null", gpu_s, st.upload_ms, st.integrate_ms,
+                st.sweep_ms, st.download_ms, (unsigned long long)st.poses, (unsigned long long)st.items,
+                (unsigned long long)st.tested, cpu_s, tbb::this_task_arena::max_concurrency(), dense_s,
+                gpu_s > 0 ? cpu_s / gpu_s : 0.0);
+    std::fflush(stdout);
+    return mismatches == 0 && dense_mismatches == 0 ? 0 : 1;
+#else
+    (void)assemblies, (void)per, (void)seed, (void)source, (void)dense;
+    std::fprintf(stderr, "built without CUDA: nothing to compare\n");
+    return 0;
+#endif
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    if (argc < 4) {
+        std::fprintf(stderr, "usage: %s SEED COUNT PER_ASSEMBLY [DATASET_DIR PER_ASSEMBLY]\n", argv[0]);
+        return 2;
+    }
+    const uint64_t seed = std::strtoull(argv[1], nullptr, 10);
+    SynthOptions so;
+    so.seed = seed;
+    so.count = std::atoi(argv[2]);
+    if (const char* parts = std::getenv("CADMATE_CHECK_PARTS"))
+        if (std::sscanf(parts, "%d-%d", &so.min_parts, &so.max_parts) != 2) return 2;
+    if (const char* seg = std::getenv("CADMATE_CHECK_SEGMENTS")) so.segments = std::atoi(seg);
+    const bool dense = std::getenv("CADMATE_CHECK_DENSE") && std::string(std::getenv("CADMATE_CHECK_DENSE")) == "1";
+    int rc = run(synth_dataset(so), size_t(std::atoi(argv[3])), seed, "synthetic", dense);
+    if (argc >= 6) {
+        Dataset real = load_dataset(argv[4]);
+        std::vector<Assembly> kept;
+        for (auto& a : real.assemblies)
+            if (a.has_order) kept.push_back(std::move(a));
+        rc |= run(std::move(kept), size_t(std::atoi(argv[5])), seed, "real", dense);
+    }
+    return rc;
+}

@@ -1,0 +1,60 @@
+// A part's collision geometry as flat arrays: what the pair test reads, on the CPU (views of
+// PartGeometry's vectors) and on the GPU (the same arrays uploaded once per part). Plain
+// pointers and counts, no ownership.
+#pragma once
+
+#include "sweep/hd/hd_vec.hpp"
+
+namespace cadmate {
+
+// One BVH node (32 bytes). nodes[0] is the root; an inner node's children are nodes[first]
+// and nodes[first + 1]; a leaf holds prims[first .. first + count).
+struct BvhNode {
+    float lo[3], hi[3];
+    uint32_t first = 0;  // inner: index of the left child (right = first + 1); leaf: first prim
+    uint32_t count = 0;  // 0 = inner node, else number of prims in the leaf
+    CADMATE_HD bool leaf() const { return count != 0; }
+};
+
+}  // namespace cadmate
+
+namespace cadmate::hd {
+
+struct Tri3 {
+    uint32_t i[3];
+};
+
+// Per-node moments for the hierarchical generalised winding number (dipole far field).
+struct Moment {
+    V3 centroid;     // area-weighted centroid of the node's triangles
+    V3 normal_area;  // sum of area-weighted normals
+    double radius;   // max distance from centroid to the node's vertices
+};
+
+struct Deep {
+    V3 p;          // part-local point inside the part
+    double depth;  // its distance to the part's surface
+};
+
+struct GeomView {
+    const V3* v = nullptr;
+    const Tri3* tri = nullptr;
+    const V3* normal = nullptr;         // per triangle, unit outward (zero if degenerate)
+    const V3* vertex_normal = nullptr;  // angle-weighted pseudo-normal per vertex
+    const V3* edge_normal = nullptr;    // per triangle edge (3 t + k)
+    const uint8_t* vertex_reliable = nullptr;
+    const uint8_t* edge_reliable = nullptr;
+    const BvhNode* nodes = nullptr;
+    const uint32_t* prims = nullptr;
+    const Moment* moments = nullptr;    // parallel to nodes
+    const Deep* deep = nullptr;
+    uint32_t num_tri = 0, num_nodes = 0, num_deep = 0;
+    V3 box_lo{0, 0, 0}, box_hi{0, 0, 0};  // local bounding box
+    bool watertight = false;
+    bool closed = false;
+};
+
+// Vertex k of triangle t.
+CADMATE_HD V3 vert(const GeomView& g, uint32_t t, int k) { return g.v[g.tri[t].i[k]]; }
+
+}  // namespace cadmate::hd

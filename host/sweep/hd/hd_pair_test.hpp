@@ -1,0 +1,565 @@
+// The collision test of SPEC 5 for two parts at fixed poses, one source for the CPU engine
+// and the CUDA sweep kernel (see sweep/pair_test.hpp for the method and its certificates).
+//
+// With d_X the depth inside solid X (0 outside; inside = winding number >= 0.5):
+//   P(A,B) = max(sup_{p in dA} d_B(p), sup_{q in dB} d_A(q)),  D(A,B) = sup_x min(d_A(x), d_B(x)).
+// A and B collide iff max(P, D) > eps; reported colliding whenever max(P, D) >= eps + delta,
+// never when max(P, D) <= eps - delta.
+//
+// Branch and bound: each part's BVH is walked in the other part's frame; a node or
+// (sub)triangle patch with bounding ball (c, rho) gets a lower bound on the depth of its
+// surface points and upper bounds; it is decided when the lower bound exceeds eps (collide:
+// a depth above eps is found) or an upper bound is below eps + delta (clear), else split
+// (BVH children, then longest-edge bisection of triangles, explicit stack, same order as a
+// recursion). Scratch lists have fixed capacities; when one would overflow, the certificate
+// that needed it is not used and the patch is split instead (slower, never a different
+// semantics).
+#pragma once
+
+#include "sweep/hd/hd_planar_region.hpp"
+#include "sweep/hd/hd_queries.hpp"
+
+namespace cadmate {
+
+struct PairTolerance {
+    double eps = 0.01;
+    double delta = 0.0025;  // <= eps / 4
+    // The sweep's displacement between checked poses: separation bounds are refined only as
+    // far as they can let the sweep skip poses (0: the clearance is not wanted).
+    double step = 0;
+};
+
+struct PairResult {
+    bool collide = false;
+    // collide: the depth found (a lower bound of max(P, D), > eps).
+    double depth = 0;
+    // !collide: every rigid motion of A (or B) that moves no point more than `clearance`
+    // keeps max(P, D) < eps - delta (0 when the surfaces are in contact).
+    double clearance = 0;
+    // Work counters (for benchmarks).
+    uint64_t patches = 0;
+};
+
+}  // namespace cadmate
+
+namespace cadmate::hd {
+
+// Rounding margin of the separating-axis test, far below delta: coordinates are O(1-10).
+constexpr double kSeparationTau = 1e-9;
+// Shift of the touching-patch certificate, in units of eps: the depth bound it proves.
+constexpr double kShift = 1.0;
+// Clearance (in sweep steps) worth refining a separation bound for.
+constexpr double kClearanceSteps = 4.0;
+// Touching triangles beyond which the shift certificate is not tried (the patch is split).
+constexpr uint32_t kMaxTouching = 16;
+// Triangles of Y near a patch that the free-space certificate looks at.
+constexpr uint32_t kNearCap = 256;
+// Depth of the sub-triangle stack (a split pushes one sibling per level; level <= 41).
+constexpr int kPatchStack = 48;
+
+// One direction of P: the depth of X's surface inside Y, X's points mapped into Y's frame
+// by (R, t). Accumulates the separation of patches proven outside Y.
+class SurfaceInside {
+public:
+    CADMATE_HD SurfaceInside(const GeomView& X, const GeomView& Y, const M3& R, V3 t, const PairTolerance& tol)
+        : X_(X), Y_(Y), R_(R), t_(t), tol_(tol) {}
+
+    // true: some surface point of X is deeper than eps inside Y (depth in `depth`).
+    CADMATE_HD bool run() {
+        if (X_.num_tri == 0 || Y_.num_tri == 0) return false;
+        uint32_t stack[kBvhStack];
+        int sp = 0;
+        stack[sp++] = 0;
+        while (sp > 0) {
+            const BvhNode& n = X_.nodes[stack[--sp]];
+            if (n.leaf()) {
+                // Whole leaf first: if all its vertices lie in certified free space, so does
+                // their convex hull, which holds every triangle of the leaf.
+                V3 pts[24];
+                int np = 0;
+                V3 centre{0, 0, 0};
+                for (uint32_t i = n.first; i < n.first + n.count && np + 3 <= 24; ++i)
+                    for (int k = 0; k < 3; ++k) centre += (pts[np++] = map(vert(X_, X_.prims[i], k)));
+                if (Y_.watertight && !separation_wanted() && n.count > 1 && np == int(3 * n.count) &&
+                    leaf_outside(n, pts)) {
+                    ++patches;
+                    contact = true;
+                    continue;
+                }
+                // (A watertight Y has the cheaper disjointness certificates.)
+                if (!Y_.watertight && n.count > 1 && np == int(3 * n.count)) {
+                    centre = centre / double(np);
+                    double rho = 0;
+                    for (int k = 0; k < np; ++k) rho = dmax(rho, norm(pts[k] - centre));
+                    ++patches;
+                    // Only for leaves in contact: a leaf clear of Y goes to its triangles, which
+                    // then record a separation for the clearance.
+                    const bool touching = closest_point(Y_, centre, tol_.eps).dist <= tol_.eps;
+                    if (touching && free_space(pts, np, centre, rho)) {
+                        contact = true;
+                        continue;
+                    }
+                }
+                for (uint32_t i = n.first; i < n.first + n.count; ++i) {
+                    const uint32_t tr = X_.prims[i];
+                    if (patch(map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)))) return true;
+                }
+                continue;
+            }
+            for (uint32_t c = n.first; c < n.first + 2; ++c) {
+                const BvhNode& ch = X_.nodes[c];
+                const V3 lo{ch.lo[0], ch.lo[1], ch.lo[2]}, hi{ch.hi[0], ch.hi[1], ch.hi[2]};
+                const V3 centre = map(0.5 * (lo + hi));
+                const double rho = 0.5 * norm(hi - lo);
+                const int verdict = node(centre, rho);
+                if (verdict > 0) return true;
+                if (verdict == 0 && sp < kBvhStack) stack[sp++] = c;
+            }
+        }
+        return false;
+    }
+
+    double depth = 0;
+    double separation = 1e300;  // min distance to Y's surface over patches proven outside Y
+    bool contact = false;       // some patch was cleared by an upper bound, not by being outside
+    double nearest = 1e300;     // smallest distance to Y's surface seen at a point of X's surface
+    uint64_t patches = 0;
+
+private:
+    struct SubTriangle {
+        V3 a, b, c;
+        int level;
+    };
+
+    CADMATE_HD V3 map(V3 p) const { return R_ * p + t_; }
+
+    // A node (or, on a Y that is not watertight, a patch) far from Y's surface (d > eps) whose
+    // ball still reaches it is split rather than cleared by a bound only when that can raise the
+    // sweep's clearance enough to skip poses: its separation bound d - rho is below the goal.
+    // The rules depend only on the pose and the tolerances, so dense and skipping sweeps, which
+    // pass the same step, get the same verdicts.
+    CADMATE_HD bool refine_separation(double d, double rho) const {
+        if (!separation_wanted() || d <= tol_.eps || rho >= 8 * d) return false;
+        return d - rho < dmin(separation_goal(), 0.5 * nearest);
+    }
+    // The separation matters only before any contact, and only while no point of X seen so far
+    // is nearer than one step's worth of clearance (then no pose can be skipped anyway).
+    CADMATE_HD bool separation_wanted() const {
+        return !contact && tol_.step > 0 && nearest > tol_.step - (tol_.eps - tol_.delta);
+    }
+    // Separation worth proving: enough clearance for a few steps.
+    CADMATE_HD double separation_goal() const { return kClearanceSteps * tol_.step - (tol_.eps - tol_.delta); }
+
+    // Closest point of Y's surface to x. Uncapped while the separation is wanted; after that,
+    // capped at the patch's reach first, and uncapped only when nothing is that near (the far
+    // verdict needs the true distance and inside-ness).
+    CADMATE_HD Hit closest(V3 x, double reach) const {
+        if (!separation_wanted()) {
+            const Hit near = closest_point(Y_, x, reach);
+            if (near.tri != UINT32_MAX) return near;
+        }
+        return closest_point(Y_, x);
+    }
+
+    // Ball test for a BVH node (its centre is not necessarily on X's surface).
+    // Returns +1 collide, -1 decided clear, 0 descend.
+    CADMATE_HD int node(V3 c, double rho) {
+        ++patches;
+        const double reach = rho + tol_.eps + tol_.delta;
+        const Hit hit = closest(c, reach);
+        if (hit.dist > reach) {
+            // The ball is farther than eps + delta from Y's surface: wholly inside or outside.
+            if (inside_given_closest(Y_, c, hit)) {
+                depth = hit.dist - rho;
+                return +1;
+            }
+            separation = dmin(separation, hit.dist - rho);
+            return -1;
+        }
+        const double d = hit.dist;
+        if (d > rho) {
+            if (!inside_given_closest(Y_, c, hit)) {
+                separation = dmin(separation, d - rho);
+                return -1;
+            }
+            if (d - rho > tol_.eps) {
+                depth = d - rho;
+                return +1;
+            }
+        }
+        if (refine_separation(d, rho)) return 0;
+        if (d + rho < tol_.eps + tol_.delta) {
+            contact = true;
+            return -1;
+        }
+        return 0;
+    }
+
+    // A triangle of X (in Y's frame) and its longest-edge bisections, depth first in the
+    // order a recursion would take (first half, then second half).
+    CADMATE_HD bool patch(V3 a, V3 b, V3 c) {
+        SubTriangle stack[kPatchStack];
+        int sp = 0;
+        stack[sp++] = SubTriangle{a, b, c, 0};
+        while (sp > 0) {
+            const SubTriangle s = stack[--sp];
+            const int verdict = triangle(s.a, s.b, s.c, s.level);
+            if (verdict > 0) return true;
+            if (verdict == 0) continue;
+            if (sp + 2 > kPatchStack) {  // cannot happen: levels stop at 41
+                contact = true;
+                continue;
+            }
+            const double ab = norm2(s.a - s.b), bc = norm2(s.b - s.c), ca = norm2(s.c - s.a);
+            const int l = s.level + 1;
+            if (ab >= bc && ab >= ca) {
+                const V3 m = 0.5 * (s.a + s.b);
+                stack[sp++] = SubTriangle{m, s.b, s.c, l};
+                stack[sp++] = SubTriangle{s.a, m, s.c, l};
+            } else if (bc >= ca) {
+                const V3 m = 0.5 * (s.b + s.c);
+                stack[sp++] = SubTriangle{m, s.c, s.a, l};
+                stack[sp++] = SubTriangle{s.b, m, s.a, l};
+            } else {
+                const V3 m = 0.5 * (s.c + s.a);
+                stack[sp++] = SubTriangle{m, s.a, s.b, l};
+                stack[sp++] = SubTriangle{s.c, m, s.b, l};
+            }
+        }
+        return false;
+    }
+
+    // Patch test for a (sub)triangle of X, already in Y's frame.
+    // Returns +1 collide, 0 clear, -1 split.
+    CADMATE_HD int triangle(V3 a, V3 b, V3 c, int level) {
+        ++patches;
+        const V3 g = (a + b + c) / 3.0;
+        const double rho = sqrt(dmax3(norm2(a - g), norm2(b - g), norm2(c - g)));
+        const double reach = rho + tol_.eps + tol_.delta;
+        const Hit hit = closest(g, reach);
+        if (hit.dist > reach) {
+            if (inside_given_closest(Y_, g, hit)) {
+                depth = hit.dist;  // g is on X's surface: its depth is exact
+                return +1;
+            }
+            separation = dmin(separation, hit.dist - rho);
+            return 0;
+        }
+        const double d = hit.dist;
+        const bool g_inside = inside_given_closest(Y_, g, hit);
+        if (d > rho) {
+            // The patch does not reach Y's surface: all of it is on g's side.
+            if (!g_inside) {
+                separation = dmin(separation, d - rho);
+                return 0;
+            }
+            if (d > tol_.eps) {
+                depth = d;
+                return +1;
+            }
+        } else if (d > tol_.eps && g_inside) {
+            depth = d;
+            return +1;
+        }
+        nearest = dmin(nearest, d);
+        if (Y_.watertight && !g_inside && separation_wanted()) {
+            // Exact distance to Y's surface (capped at the goal): a positive one proves the
+            // patch disjoint from the surface, hence outside like g, and is its separation.
+            const double sep = surface_distance_to_triangle(Y_, a, b, c, separation_goal(), kSeparationTau);
+            if (sep > 0) {
+                separation = dmin(separation, sep);
+                return 0;
+            }
+        } else if (!Y_.watertight && refine_separation(d, rho)) {
+            return -1;
+        }
+        if (Y_.watertight && outside_certificate(a, b, c, g, g_inside)) {
+            contact = true;
+            return 0;
+        }
+        const V3 pts[3] = {a, b, c};
+        if (free_space(pts, 3, g, rho)) {  // also fills near_ for the region below
+            contact = true;
+            return 0;
+        }
+        // Upper bounds on the depth of every point of the patch: the ball bound, and the
+        // distance to the single flat region of Y nearest g (convex, so its max is at a
+        // vertex). On a watertight Y the inside region ends at the surface, so a patch whose
+        // centre is outside reaches no deeper than rho.
+        double ub = (Y_.watertight && !g_inside ? 0.0 : d) + rho;
+        if (ub >= tol_.eps + tol_.delta) {
+            planar_region(Y_, hit.tri, near_, near_count_, region_);
+            if (region_.valid)
+                ub = dmin(ub, dmax3(distance_to_region(region_, a), distance_to_region(region_, b),
+                                    distance_to_region(region_, c)));
+        }
+        if (ub < tol_.eps + tol_.delta) {
+            contact = true;
+            return 0;
+        }
+        if (rho < tol_.delta || level > 40) {
+            // Not reached for rho < delta (then d + rho >= eps + delta forces d > rho and a
+            // verdict above); kept as a guard against pathological recursion.
+            contact = true;
+            return 0;
+        }
+        return -1;
+    }
+
+    // Touch list of one triangle appended to touching_; false when the cap is exceeded.
+    CADMATE_HD bool touching(V3 a, V3 b, V3 c, uint32_t max_count) {
+        return triangles_touching(Y_, a, b, c, kSeparationTau, touching_, &touching_count_, max_count);
+    }
+
+    // The common way out of the touched triangles: their normalised normal sum, when every
+    // one of them leans along it (else a crease: no shift certificate).
+    CADMATE_HD bool shift_direction(V3* dir) const {
+        V3 n{0, 0, 0};
+        for (uint32_t i = 0; i < touching_count_; ++i) n += Y_.normal[touching_[i]];
+        if (!(norm(n) > 1e-9)) return false;
+        n = normalized(n);
+        for (uint32_t i = 0; i < touching_count_; ++i)
+            if (dot(Y_.normal[touching_[i]], n) <= 0.05) return false;
+        *dir = n;
+        return true;
+    }
+
+    // Outside certificate for a watertight Y. A patch that meets none of Y's triangles lies in
+    // one piece of space off Y's surface, where the winding number is constant: g outside puts
+    // the whole patch outside. A patch that only touches Y is moved by v, |v| = kShift * eps,
+    // away from the triangles it touches; if the moved patch meets none and its centre is
+    // outside, every point of the patch is within |v| of a point outside Y, so its depth is at
+    // most |v| < eps + delta (the depth is 1-Lipschitz). Either way the patch is clear.
+    CADMATE_HD bool outside_certificate(V3 a, V3 b, V3 c, V3 g, bool g_inside) {
+        touching_count_ = 0;
+        if (!touching(a, b, c, kMaxTouching)) return false;
+        if (touching_count_ == 0) return !g_inside;
+        V3 n;
+        if (!shift_direction(&n)) return false;
+        const V3 v = (kShift * tol_.eps) * n;
+        touching_count_ = 0;
+        if (!touching(a + v, b + v, c + v, 0)) return false;
+        return !inside(Y_, g + v);
+    }
+
+    // outside_certificate for a whole leaf at once (its triangles, mapped, in pts): when the
+    // leaf's triangles are connected through shared vertices, surface-disjoint triangles (or
+    // the leaf shifted by one common v) share one side of Y, so a single inside-ness query
+    // decides the whole leaf.
+    CADMATE_HD bool leaf_outside(const BvhNode& n, const V3* pts) {
+        const uint32_t count = n.count;
+        uint32_t reached = 1;  // bit mask of triangles connected to the first
+        for (bool grew = true; grew;) {
+            grew = false;
+            for (uint32_t i = 0; i < count; ++i) {
+                if (reached >> i & 1) continue;
+                const Tri3& ti = X_.tri[X_.prims[n.first + i]];
+                for (uint32_t j = 0; j < count && !(reached >> i & 1); ++j) {
+                    if (!(reached >> j & 1)) continue;
+                    const Tri3& tj = X_.tri[X_.prims[n.first + j]];
+                    for (int a = 0; a < 3; ++a)
+                        for (int b = 0; b < 3; ++b)
+                            if (ti.i[a] == tj.i[b]) reached |= 1u << i;
+                }
+                grew = grew || (reached >> i & 1);
+            }
+        }
+        if (reached != (1u << count) - 1) return false;
+        touching_count_ = 0;
+        for (uint32_t i = 0; i < count; ++i)
+            if (!touching(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2], kMaxTouching)) return false;
+        const V3 g = (pts[0] + pts[1] + pts[2]) / 3.0;
+        if (touching_count_ == 0) return !inside(Y_, g);
+        V3 dir;
+        if (!shift_direction(&dir)) return false;
+        const V3 v = (kShift * tol_.eps) * dir;
+        for (uint32_t i = 0; i < count; ++i) {
+            touching_count_ = 0;
+            if (!touching(pts[3 * i] + v, pts[3 * i + 1] + v, pts[3 * i + 2] + v, 0)) return false;
+        }
+        return !inside(Y_, g + v);
+    }
+
+    // Free-space certificate: S = Y's triangles within reach of the patch; S' = those with
+    // every patch point on their outer side. C = ball n (outer half-spaces of S') is convex and
+    // holds the patch. If every other triangle of S lies behind some plane of S', no surface of
+    // Y enters C's interior, so C's interior is wholly inside or outside Y; one point of it
+    // outside Y (winding number) proves the whole patch outside: depth 0 everywhere on it.
+    // Fills near_ with S (a prefix of it when S overflows kNearCap: then no certificate).
+    CADMATE_HD bool free_space(const V3* pts, int npts, V3 g, double rho) {
+        if (!triangles_within(Y_, g, rho + tol_.eps + tol_.delta, near_, kNearCap, &near_count_)) return false;
+        return free_space_certificate(pts, npts, g);
+    }
+
+    CADMATE_HD bool free_space_certificate(const V3* pts, int npts, V3 g) {
+        constexpr double kTiny = 1e-6;  // float vertex noise on coplanar faces, << delta
+        // First the patch's own plane: if Y's nearby surface is all on the patch's front side,
+        // C = ball n (behind the patch) holds no surface of Y; a point just behind decides.
+        if (npts == 3) {
+            const V3 np = cross(pts[1] - pts[0], pts[2] - pts[0]);
+            if (norm(np) > 0) {
+                const V3 n = normalized(np);
+                bool front = true;
+                for (uint32_t i = 0; i < near_count_ && front; ++i)
+                    for (int k = 0; k < 3 && front; ++k) front = dot(vert(Y_, near_[i], k) - g, n) >= -kTiny;
+                if (front && !inside(Y_, g - 1e-5 * n)) return true;
+            }
+        }
+        uint32_t facing_count = 0;
+        for (uint32_t i = 0; i < near_count_; ++i) {
+            is_facing_[i] = 0;
+            const uint32_t t = near_[i];
+            const V3 n = Y_.normal[t];
+            if (is_zero(n)) continue;
+            const V3 p0 = vert(Y_, t, 0);
+            bool facing = true;
+            for (int k = 0; k < npts && facing; ++k) facing = dot(pts[k] - p0, n) >= -kTiny;
+            if (facing) {
+                facing_[facing_count++] = t;
+                is_facing_[i] = 1;
+            }
+        }
+        if (facing_count == 0) return false;
+        uint32_t last_behind = 0;
+        for (uint32_t i = 0; i < near_count_; ++i) {
+            const uint32_t t = near_[i];
+            if (is_facing_[i] || is_zero(Y_.normal[t])) continue;
+            // Neighbouring triangles tend to hide behind the same plane: try the last one first.
+            bool behind_some = false;
+            for (uint32_t j = 0; j < facing_count && !behind_some; ++j) {
+                const uint32_t fi = (last_behind + j) % facing_count;
+                const uint32_t f = facing_[fi];
+                const V3 n = Y_.normal[f];
+                const V3 p0 = vert(Y_, f, 0);
+                bool behind = true;
+                for (int k = 0; k < 3 && behind; ++k) behind = dot(vert(Y_, t, k) - p0, n) <= kTiny;
+                if (behind) {
+                    behind_some = true;
+                    last_behind = fi;
+                }
+            }
+            if (!behind_some) return false;
+        }
+        // A witness point strictly inside C: g itself, or g nudged off a plane it lies on.
+        V3 y = g;
+        double slack = 1e300;
+        for (uint32_t j = 0; j < facing_count; ++j) {
+            const uint32_t f = facing_[j];
+            slack = dmin(slack, dot(g - vert(Y_, f, 0), Y_.normal[f]));
+        }
+        if (slack <= 1e-5) {
+            V3 nsum{0, 0, 0};
+            for (uint32_t j = 0; j < facing_count; ++j) nsum += Y_.normal[facing_[j]];
+            if (norm(nsum) < 1e-9) return false;
+            y = g + 1e-5 * normalized(nsum);
+        }
+        for (uint32_t j = 0; j < facing_count; ++j) {
+            const uint32_t f = facing_[j];
+            if (dot(y - vert(Y_, f, 0), Y_.normal[f]) <= 0) return false;
+        }
+        return !inside(Y_, y);
+    }
+
+    uint32_t near_[kNearCap], facing_[kNearCap], touching_[kMaxTouching];
+    uint8_t is_facing_[kNearCap];
+    uint32_t near_count_ = 0, touching_count_ = 0;
+    PlanarRegion region_;
+    const GeomView& X_;
+    const GeomView& Y_;
+    M3 R_;
+    V3 t_;
+    PairTolerance tol_;
+};
+
+// World-frame box of a part's local box under T, and the gap between two boxes.
+CADMATE_HD void world_box(const GeomView& g, const Rigid& T, V3* lo, V3* hi) {
+    *lo = v3(1e300, 1e300, 1e300);
+    *hi = v3(-1e300, -1e300, -1e300);
+    for (int c = 0; c < 8; ++c) {
+        const V3 corner{(c & 1) ? g.box_hi.x : g.box_lo.x, (c & 2) ? g.box_hi.y : g.box_lo.y,
+                        (c & 4) ? g.box_hi.z : g.box_lo.z};
+        const V3 p = apply(T, corner);
+        *lo = vmin(*lo, p);
+        *hi = vmax(*hi, p);
+    }
+}
+
+CADMATE_HD double box_gap(V3 alo, V3 ahi, V3 blo, V3 bhi) {
+    double d2 = 0;
+    for (int k = 0; k < 3; ++k) {
+        const double e = dmax3(0.0, alo[k] - bhi[k], blo[k] - ahi[k]);
+        d2 += e * e;
+    }
+    return sqrt(d2);
+}
+
+// D: deep points of X probed inside Y. true when a shared depth above eps is found.
+CADMATE_HD bool probe_deep(const GeomView& X, const GeomView& Y, const M3& R, V3 t, const PairTolerance& tol,
+                           bool* contained, PairResult& res) {
+    for (uint32_t i = 0; i < X.num_deep; ++i) {
+        const Deep dp = X.deep[i];
+        const V3 y = R * dp.p + t;
+        if (!inside(Y, y)) continue;
+        *contained = true;
+        const double dy = closest_point(Y, y).dist;
+        const double shared = dmin(dp.depth, dy);
+        if (shared > tol.eps) {
+            res.collide = true;
+            res.depth = dmax(res.depth, shared);
+            return true;
+        }
+    }
+    return false;
+}
+
+// A at pose TA, B at pose TB (part-local -> world).
+CADMATE_HD PairResult test_pair(const GeomView& A, const Rigid& TA, const GeomView& B, const Rigid& TB,
+                                const PairTolerance& tol) {
+    PairResult res;
+    const double margin = tol.eps - tol.delta;  // how far surfaces may move into each other and stay clear
+
+    // Broad phase: boxes apart -> the surfaces are at least that far apart.
+    V3 alo, ahi, blo, bhi;
+    world_box(A, TA, &alo, &ahi);
+    world_box(B, TB, &blo, &bhi);
+    const double gap = box_gap(alo, ahi, blo, bhi);
+    if (gap > 0) {
+        res.clearance = gap + margin;
+        return res;
+    }
+
+    // A-local -> B-local and back.
+    const M3 RBt = transpose(TB.R);
+    const M3 R_ab = RBt * TA.R;
+    const V3 t_ab = RBt * (TA.t - TB.t);
+    const M3 R_ba = transpose(R_ab);
+    const V3 t_ba = -(R_ba * t_ab);
+
+    bool contained = false;
+    if (probe_deep(A, B, R_ab, t_ab, tol, &contained, res) || probe_deep(B, A, R_ba, t_ba, tol, &contained, res))
+        return res;
+
+    // P, both directions (one scratch object alive at a time: they are a few KB each).
+    bool contact = contained;
+    double sep = 1e300;
+    for (int direction = 0; direction < 2; ++direction) {
+        SurfaceInside s = direction == 0 ? SurfaceInside(A, B, R_ab, t_ab, tol) : SurfaceInside(B, A, R_ba, t_ba, tol);
+        const bool hit = s.run();
+        res.patches += s.patches;
+        if (hit) {
+            res.collide = true;
+            res.depth = s.depth;
+            return res;
+        }
+        contact = contact || s.contact;
+        sep = dmin(sep, s.separation);
+    }
+
+    // Conservative advancement: only when every patch of both surfaces was proven outside the
+    // other part (no contact) and neither part holds the other, the solids are apart by at
+    // least `sep`; moving by less than sep + eps - delta keeps max(P, D) < eps - delta.
+    if (!contact) res.clearance = dmax(0.0, sep) + margin;
+    return res;
+}
+
+}  // namespace cadmate::hd

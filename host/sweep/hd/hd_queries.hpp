@@ -1,0 +1,380 @@
+// Point and triangle queries against one part's surface, in its local frame, shared by the
+// CPU engine and the CUDA kernels: closest point (exact point-triangle distance, BVH
+// nearest-first), the hierarchical generalised winding number, inside-ness by pseudo-normals,
+// triangles near a point or touching a triangle, and two-triangle separation and distance.
+// Every function is iterative with fixed-size stacks and caller-provided output buffers.
+#pragma once
+
+#include "sweep/hd/hd_geometry.hpp"
+
+namespace cadmate::hd {
+
+constexpr int kBvhStack = 128;  // Embree's builder is capped at depth 64
+
+struct Hit {
+    double dist = 1e300;  // distance to the closest surface point (1e300: none within the cap)
+    uint32_t tri = UINT32_MAX;
+    V3 point{0, 0, 0};
+    int feature = 0;  // 0 face, 1..3 vertex a/b/c, 4..6 edge ab/bc/ca of `tri`
+};
+
+CADMATE_HD double box_distance_sq(const BvhNode& n, V3 x) {
+    double d2 = 0;
+    for (int k = 0; k < 3; ++k) {
+        const double lo = n.lo[k], hi = n.hi[k], xk = x[k];
+        const double e = xk < lo ? lo - xk : (xk > hi ? xk - hi : 0.0);
+        d2 += e * e;
+    }
+    return d2;
+}
+
+// Depth-first walk shared by the unordered queries. enter(index, node) says whether to open
+// a node; visit(triangle) returns false to stop the walk. Returns false when a visit stopped it.
+template <class Enter, class Visit>
+CADMATE_HD bool visit_bvh(const GeomView& g, Enter&& enter, Visit&& visit) {
+    if (g.num_nodes == 0) return true;
+    uint32_t stack[kBvhStack];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const uint32_t ni = stack[--sp];
+        const BvhNode& n = g.nodes[ni];
+        if (!enter(ni, n)) continue;
+        if (n.leaf()) {
+            for (uint32_t i = n.first; i < n.first + n.count; ++i)
+                if (!visit(g.prims[i])) return false;
+            continue;
+        }
+        if (sp + 2 > kBvhStack) continue;
+        stack[sp++] = n.first;
+        stack[sp++] = n.first + 1;
+    }
+    return true;
+}
+
+// Exact distance from p to triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5).
+CADMATE_HD double point_triangle_distance(V3 p, V3 a, V3 b, V3 c, V3* closest = nullptr, int* feature = nullptr) {
+    int f = 0;
+    const V3 ab = b - a, ac = c - a, ap = p - a;
+    V3 q;
+    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0) {
+        q = a;
+        f = 1;
+    } else {
+        const V3 bp = p - b;
+        const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+        if (d3 >= 0 && d4 <= d3) {
+            q = b;
+            f = 2;
+        } else {
+            const double vc = d1 * d4 - d3 * d2;
+            if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+                q = a + (d1 / (d1 - d3)) * ab;
+                f = 4;
+            } else {
+                const V3 cp = p - c;
+                const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+                if (d6 >= 0 && d5 <= d6) {
+                    q = c;
+                    f = 3;
+                } else {
+                    const double vb = d5 * d2 - d1 * d6;
+                    if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+                        q = a + (d2 / (d2 - d6)) * ac;
+                        f = 6;
+                    } else {
+                        const double va = d3 * d6 - d5 * d4;
+                        if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+                            q = b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+                            f = 5;
+                        } else {
+                            const double denom = va + vb + vc;
+                            if (!(fabs(denom) > 0)) {
+                                q = a;  // degenerate triangle: fall back to a vertex
+                                f = 1;
+                            } else {
+                                const double v = vb / denom, w = vc / denom;
+                                q = a + ab * v + ac * w;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    if (closest) *closest = q;
+    if (feature) *feature = f;
+    return norm(p - q);
+}
+
+// Closest surface point to x among those within max_dist.
+CADMATE_HD Hit closest_point(const GeomView& g, V3 x, double max_dist = 1e300) {
+    Hit best;
+    if (g.num_tri == 0) return best;
+    double best_d2 = max_dist >= 1e150 ? 1e300 : max_dist * max_dist;
+    // Nearest-first: push the farther child first so the nearer one pops next.
+    uint32_t stack[kBvhStack];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const BvhNode& n = g.nodes[stack[--sp]];
+        if (box_distance_sq(n, x) > best_d2) continue;
+        if (n.leaf()) {
+            for (uint32_t i = n.first; i < n.first + n.count; ++i) {
+                const uint32_t t = g.prims[i];
+                V3 q;
+                int f;
+                const double d = point_triangle_distance(x, vert(g, t, 0), vert(g, t, 1), vert(g, t, 2), &q, &f);
+                if (d * d <= best_d2) {
+                    best_d2 = d * d;
+                    best.dist = d;
+                    best.tri = t;
+                    best.point = q;
+                    best.feature = f;
+                }
+            }
+            continue;
+        }
+        const uint32_t l = n.first, r = n.first + 1;
+        const double dl = box_distance_sq(g.nodes[l], x), dr = box_distance_sq(g.nodes[r], x);
+        if (sp + 2 > kBvhStack) continue;  // cannot happen with maxDepth 64
+        if (dl <= dr) {
+            if (dr <= best_d2) stack[sp++] = r;
+            if (dl <= best_d2) stack[sp++] = l;
+        } else {
+            if (dl <= best_d2) stack[sp++] = l;
+            if (dr <= best_d2) stack[sp++] = r;
+        }
+    }
+    return best;
+}
+
+// Writes to out[0..*count) every triangle within distance r of x; false (and a partial list)
+// when more than cap would be listed.
+CADMATE_HD bool triangles_within(const GeomView& g, V3 x, double r, uint32_t* out, uint32_t cap, uint32_t* count) {
+    *count = 0;
+    if (g.num_tri == 0) return true;
+    const double r2 = r * r;
+    return visit_bvh(
+        g, [&](uint32_t, const BvhNode& n) { return box_distance_sq(n, x) <= r2; },
+        [&](uint32_t t) {
+            if (!(point_triangle_distance(x, vert(g, t, 0), vert(g, t, 1), vert(g, t, 2)) <= r)) return true;
+            if (*count >= cap) return false;
+            out[(*count)++] = t;
+            return true;
+        });
+}
+
+// True when `axis` separates the projections of a and b by more than tau * |axis|.
+CADMATE_HD bool separates(V3 axis, const V3 a[3], const V3 b[3], double tau) {
+    const double len2 = norm2(axis);
+    if (!(len2 > 1e-30)) return false;  // a near-zero axis (parallel edges) proves nothing
+    const double pa0 = dot(a[0], axis), pa1 = dot(a[1], axis), pa2 = dot(a[2], axis);
+    const double pb0 = dot(b[0], axis), pb1 = dot(b[1], axis), pb2 = dot(b[2], axis);
+    const double margin = tau * sqrt(len2);
+    const double amin = dmin3(pa0, pa1, pa2), amax = dmax3(pa0, pa1, pa2);
+    const double bmin = dmin3(pb0, pb1, pb2), bmax = dmax3(pb0, pb1, pb2);
+    return amax + margin < bmin || bmax + margin < amin;
+}
+
+// Separating-axis test: true only when the triangles are provably disjoint (some axis among
+// both face normals, the nine edge-edge cross products and the six in-plane edge normals
+// leaves a gap wider than tau times its length). Touching, coplanar-overlapping and
+// intersecting triangles give false.
+CADMATE_HD bool triangles_separated(const V3 a[3], const V3 b[3], double tau) {
+    const V3 ea[3] = {a[1] - a[0], a[2] - a[1], a[0] - a[2]};
+    const V3 eb[3] = {b[1] - b[0], b[2] - b[1], b[0] - b[2]};
+    const V3 na = cross(ea[0], -ea[2]), nb = cross(eb[0], -eb[2]);
+    // Face normals first: they decide most pairs that are not in contact.
+    if (separates(na, a, b, tau) || separates(nb, a, b, tau)) return true;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            if (separates(cross(ea[i], eb[j]), a, b, tau)) return true;
+    // Coplanar (or nearly) triangles: in-plane edge normals.
+    for (int i = 0; i < 3; ++i)
+        if (separates(cross(na, ea[i]), a, b, tau)) return true;
+    for (int j = 0; j < 3; ++j)
+        if (separates(cross(nb, eb[j]), a, b, tau)) return true;
+    return false;
+}
+
+// Exact distance between segments p0-p1 and q0-q1 (Ericson 5.1.9).
+CADMATE_HD double segment_distance(V3 p0, V3 p1, V3 q0, V3 q1) {
+    const V3 d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+    const double a = norm2(d1), e = norm2(d2), f = dot(d2, r);
+    double s = 0, t = 0;
+    if (a <= 1e-300 && e <= 1e-300) return norm(r);
+    if (a <= 1e-300) {
+        t = dclamp(f / e, 0.0, 1.0);
+    } else {
+        const double c = dot(d1, r);
+        if (e <= 1e-300) {
+            s = dclamp(-c / a, 0.0, 1.0);
+        } else {
+            const double b = dot(d1, d2), denom = a * e - b * b;
+            s = denom > 0 ? dclamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+            t = (b * s + f) / e;
+            if (t < 0) {
+                t = 0;
+                s = dclamp(-c / a, 0.0, 1.0);
+            } else if (t > 1) {
+                t = 1;
+                s = dclamp((b - c) / a, 0.0, 1.0);
+            }
+        }
+    }
+    return norm((p0 + d1 * s) - (q0 + d2 * t));
+}
+
+// Distance between two disjoint triangles: the least vertex-triangle or edge-edge distance.
+CADMATE_HD double disjoint_triangle_distance(const V3 a[3], const V3 b[3]) {
+    double best = 1e300;
+    for (int k = 0; k < 3; ++k) {
+        best = dmin(best, point_triangle_distance(a[k], b[0], b[1], b[2]));
+        best = dmin(best, point_triangle_distance(b[k], a[0], a[1], a[2]));
+    }
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) best = dmin(best, segment_distance(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3]));
+    return best;
+}
+
+// Writes to out every triangle of g not provably disjoint from (a, b, c); false once more
+// than max_count would be listed (out holds at least max_count entries). On a watertight
+// mesh an empty list means the winding number is the same at every point of (a, b, c).
+CADMATE_HD bool triangles_touching(const GeomView& g, V3 a, V3 b, V3 c, double tau, uint32_t* out, uint32_t* count,
+                                   uint32_t max_count) {
+    const V3 t[3] = {a, b, c};
+    const V3 lo0 = vmin(vmin(a, b), c), hi0 = vmax(vmax(a, b), c);
+    const V3 lo = v3(lo0.x - tau, lo0.y - tau, lo0.z - tau), hi = v3(hi0.x + tau, hi0.y + tau, hi0.z + tau);
+    return visit_bvh(
+        g,
+        [&](uint32_t, const BvhNode& n) {
+            for (int k = 0; k < 3; ++k)
+                if (n.lo[k] > hi[k] || n.hi[k] < lo[k]) return false;
+            return true;
+        },
+        [&](uint32_t i) {
+            const V3 s[3] = {vert(g, i, 0), vert(g, i, 1), vert(g, i, 2)};
+            for (int k = 0; k < 3; ++k)  // per-triangle box first: most leaf triangles miss
+                if (dmin3(s[0][k], s[1][k], s[2][k]) > hi[k] || dmax3(s[0][k], s[1][k], s[2][k]) < lo[k]) return true;
+            if (triangles_separated(t, s, tau)) return true;
+            if (*count >= max_count) return false;
+            out[(*count)++] = i;
+            return true;
+        });
+}
+
+// Distance from triangle (a, b, c) to g's surface, capped at `cap`; 0 when some triangle of
+// g is not provably disjoint from it.
+CADMATE_HD double surface_distance_to_triangle(const GeomView& g, V3 a, V3 b, V3 c, double cap, double tau) {
+    const V3 t[3] = {a, b, c};
+    const V3 lo = vmin(vmin(a, b), c), hi = vmax(vmax(a, b), c);
+    double best = cap;
+    auto box_gap_sq = [&](V3 l, V3 h) {
+        double d2 = 0;
+        for (int k = 0; k < 3; ++k) {
+            const double e = dmax3(0.0, l[k] - hi[k], lo[k] - h[k]);
+            d2 += e * e;
+        }
+        return d2;
+    };
+    visit_bvh(
+        g,
+        [&](uint32_t, const BvhNode& n) {
+            return box_gap_sq(v3(n.lo[0], n.lo[1], n.lo[2]), v3(n.hi[0], n.hi[1], n.hi[2])) < best * best;
+        },
+        [&](uint32_t i) {
+            const V3 s[3] = {vert(g, i, 0), vert(g, i, 1), vert(g, i, 2)};
+            if (box_gap_sq(vmin(vmin(s[0], s[1]), s[2]), vmax(vmax(s[0], s[1]), s[2])) >= best * best) return true;
+            if (!triangles_separated(t, s, tau)) {
+                best = 0;
+                return false;
+            }
+            best = dmin(best, disjoint_triangle_distance(t, s));
+            return true;
+        });
+    return best;
+}
+
+// Solid angle of triangle (a, b, c) seen from the origin (Van Oosterom & Strackee 1983).
+CADMATE_HD double solid_angle(V3 a, V3 b, V3 c) {
+    const double la = norm(a), lb = norm(b), lc = norm(c);
+    const double num = dot(a, cross(b, c));
+    const double den = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
+    return 2.0 * atan2(num, den);
+}
+
+// Generalised winding number at x; a node whose centroid is farther than beta * radius
+// uses its dipole term.
+CADMATE_HD double winding_number(const GeomView& g, V3 x, double beta = 2.0) {
+    if (g.num_tri == 0) return 0.0;
+    double w = 0;
+    visit_bvh(
+        g,
+        [&](uint32_t ni, const BvhNode&) {
+            const Moment& m = g.moments[ni];
+            const V3 r = m.centroid - x;
+            const double dist = norm(r);
+            if (dist > beta * m.radius && m.radius > 0) {
+                // Dipole far field: the node's triangles seen from far act as one area-weighted normal.
+                w += dot(m.normal_area, r) / (dist * dist * dist);
+                return false;
+            }
+            return true;
+        },
+        [&](uint32_t t) {
+            w += solid_angle(vert(g, t, 0) - x, vert(g, t, 1) - x, vert(g, t, 2) - x);
+            return true;
+        });
+    return w / (4.0 * kPi);
+}
+
+// Inside-ness of SPEC 5 (winding number >= 0.5) with the closest point already known
+// (hit = closest_point(g, x) without a cap). On closed, consistently oriented meshes the
+// winding number is 0 or 1 off the surface and equals the side given by the angle-weighted
+// pseudo-normal of the closest feature (Baerentzen & Aanaes 2005).
+CADMATE_HD bool inside_given_closest(const GeomView& g, V3 x, const Hit& hit) {
+    if (g.closed && hit.tri != UINT32_MAX && hit.dist > 1e-9) {
+        // Snap the feature: a closest point numerically at a vertex (or on an edge) must use
+        // that vertex's (edge's) pseudo-normal, or the sign can flip at saddle vertices.
+        const Tri3& tr = g.tri[hit.tri];
+        const double snap = 1e-9 * (1.0 + hit.dist);
+        int feature = hit.feature;
+        for (int k = 0; k < 3; ++k)
+            if (norm(hit.point - g.v[tr.i[k]]) <= snap) feature = 1 + k;
+        if (feature == 0) {
+            for (int k = 0; k < 3; ++k) {
+                const V3 a = g.v[tr.i[k]], b = g.v[tr.i[(k + 1) % 3]];
+                const V3 e = b - a;
+                const double len2 = norm2(e);
+                if (len2 > 0 && norm((hit.point - a) - e * (dot(hit.point - a, e) / len2)) <= snap) feature = 4 + k;
+            }
+        }
+        V3 n;
+        bool reliable;
+        if (feature == 0) {
+            n = g.normal[hit.tri];
+            reliable = g.edge_reliable[3 * size_t(hit.tri)] && g.edge_reliable[3 * size_t(hit.tri) + 1];
+        } else if (feature <= 3) {
+            n = g.vertex_normal[tr.i[feature - 1]];
+            reliable = g.vertex_reliable[tr.i[feature - 1]];
+        } else {
+            n = g.edge_normal[3 * size_t(hit.tri) + size_t(feature - 4)];
+            reliable = g.edge_reliable[3 * size_t(hit.tri) + size_t(feature - 4)];
+        }
+        if (!reliable) return winding_number(g, x) >= 0.5;
+        const V3 dir = x - hit.point;
+        const double cosine = dot(dir, n) / (norm(dir) * dmax(norm(n), 1e-300));
+        // Trust the sign only when it is clear; grazing cases go to the winding number.
+        if (fabs(cosine) > 1e-3) return cosine < 0;
+    }
+    return winding_number(g, x) >= 0.5;
+}
+
+CADMATE_HD bool inside(const GeomView& g, V3 x) {
+    if (g.closed) return inside_given_closest(g, x, closest_point(g, x));
+    return winding_number(g, x) >= 0.5;
+}
+
+}  // namespace cadmate::hd

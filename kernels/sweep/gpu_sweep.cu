@@ -1,0 +1,364 @@
+// GPU trajectory sweeps: pose integration, then the pair tests of every (checked pose, other
+// part) item of the batch in rounds of conservative advancement.
+//
+// Shapes: M moves, P = sum of their dense pose counts, I = sum over moves of poses x others.
+//   integrate:  M threads   -> P PoseDesc (pose, s, step, cumulative displacement)
+//   select:     P threads   -> worklist of unresolved items whose pose index is a multiple of
+//                              the round's stride and that precede the move's first known hit
+//   test:       persistent threads pulling worklist items from an atomic counter (one slow
+//               contact test does not hold up a block); hd::test_pair per item
+//   cover:      one thread per item tested clear: marks the same part's items at poses whose
+//               displacement from it is below the proven clearance (P is 1-Lipschitz)
+// Rounds use strides 16, 4, 1, so after the last every item before the first hit is tested
+// or proven clear: the first hit (lowest pose, then lowest part) is the dense sweep's.
+#include <cuda_runtime.h>
+
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <mutex>
+
+#include "kernels/common/cuda_check.cuh"
+#include "kernels/common/device_buffer.hpp"
+#include "device/device_cache.hpp"
+#include "kernels/sweep/gpu_sweep.hpp"
+#include "sweep/hd/hd_pair_test.hpp"
+
+namespace cadmate::gpu {
+namespace {
+
+constexpr int kTestThreads = 64;
+constexpr unsigned long long kNoHit = ~0ull;
+enum : uint8_t { kUnknown = 0, kClear = 1, kHit = 2 };
+
+// ---------------------------------------------------------------------------------------
+// Kernels
+
+__global__ void count_poses_kernel(const hd::MoveDesc* moves, uint32_t n, const double* actions, double step,
+                                   uint32_t* counts) {
+    const uint32_t m = blockIdx.x * blockDim.x + threadIdx.x;
+    if (m < n) counts[m] = hd::move_pose_count(moves[m], actions, step);
+}
+
+__global__ void integrate_kernel(const hd::MoveDesc* moves, uint32_t n, const double* actions, double step,
+                                 hd::PoseDesc* poses) {
+    const uint32_t m = blockIdx.x * blockDim.x + threadIdx.x;
+    if (m < n) hd::integrate_move(moves[m], m, actions, step, poses);
+}
+
+__device__ inline unsigned long long hit_key(uint32_t local, uint32_t slot) {
+    return (static_cast<unsigned long long>(local) << 16) | slot;
+}
+
+__global__ void select_kernel(const hd::PoseDesc* poses, uint32_t num_poses, const hd::MoveDesc* moves,
+                              const unsigned long long* item_base, const uint8_t* status,
+                              const unsigned long long* first_hit, uint32_t stride, uint2* work,
+                              unsigned int* work_count) {
+    const uint32_t p = blockIdx.x * blockDim.x + threadIdx.x;
+    if (p >= num_poses) return;
+    const hd::PoseDesc& pd = poses[p];
+    if (pd.local % stride != 0) return;
+    const hd::MoveDesc& m = moves[pd.move];
+    const unsigned long long base = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others;
+    const unsigned long long hit = first_hit[pd.move];
+    for (uint32_t j = 0; j < m.num_others; ++j) {
+        if (status[base + j] != kUnknown || hit_key(pd.local, j) >= hit) continue;
+        const unsigned int w = atomicAdd(work_count, 1u);
+        work[w] = make_uint2(p, j);
+    }
+}
+
+__global__ void __launch_bounds__(kTestThreads) test_kernel(const uint2* work, unsigned int n, unsigned int* next,
+                                                            const hd::PoseDesc* poses, const hd::MoveDesc* moves,
+                                                            const hd::OtherDesc* others, const hd::GeomView* geoms,
+                                                            const unsigned long long* item_base, double eps,
+                                                            double delta, uint8_t* status, double* depth,
+                                                            double* clearance, unsigned long long* first_hit,
+                                                            unsigned long long* patches) {
+    unsigned long long my_patches = 0;
+    for (unsigned int i = atomicAdd(next, 1u); i < n; i = atomicAdd(next, 1u)) {
+        const uint2 w = work[i];
+        const hd::PoseDesc& pd = poses[w.x];
+        const hd::MoveDesc& m = moves[pd.move];
+        const unsigned long long key = hit_key(pd.local, w.y);
+        clearance[i] = 0;
+        if (key >= first_hit[pd.move]) continue;  // a hit found this round comes earlier
+        const hd::OtherDesc& o = others[m.first_other + w.y];
+        PairTolerance tol;
+        tol.eps = eps;
+        tol.delta = delta;
+        tol.step = pd.step;
+        const hd::Rigid T = hd::pose_rigid(pd.pose);
+        const PairResult r = hd::test_pair(geoms[m.moving_geom], T, geoms[o.geom], o.T, tol);
+        my_patches += r.patches;
+        const unsigned long long item = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + w.y;
+        if (r.collide) {
+            depth[item] = r.depth;
+            status[item] = kHit;
+            atomicMin(&first_hit[pd.move], key);
+        } else {
+            status[item] = kClear;
+            clearance[i] = r.clearance;
+        }
+    }
+    atomicAdd(patches, my_patches);
+}
+
+__global__ void cover_kernel(const uint2* work, unsigned int n, const double* clearance, const hd::PoseDesc* poses,
+                             const hd::MoveDesc* moves, const unsigned long long* item_base, uint8_t* status) {
+    const unsigned int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= n) return;
+    const double c = clearance[i];
+    if (!(c > 0)) return;
+    const uint2 w = work[i];
+    const hd::PoseDesc& pd = poses[w.x];
+    const hd::MoveDesc& m = moves[pd.move];
+    const unsigned long long base = item_base[pd.move] + w.y;
+    const uint32_t first = m.first_pose, last = m.first_pose + m.num_poses;  // [first, last)
+    // Same proof as the CPU's budgets: a pose whose displacement from the tested one is below
+    // the clearance keeps max(P, D) < eps - delta.
+    for (uint32_t q = w.x + 1; q < last && poses[q].cum - pd.cum < c; ++q) {
+        uint8_t& s = status[base + static_cast<unsigned long long>(q - first) * m.num_others];
+        if (s == kUnknown) s = kClear;
+    }
+    for (uint32_t q = w.x; q > first && pd.cum - poses[q - 1].cum < c; --q) {
+        uint8_t& s = status[base + static_cast<unsigned long long>(q - 1 - first) * m.num_others];
+        if (s == kUnknown) s = kClear;
+    }
+}
+
+struct HitInfo {
+    unsigned long long key;
+    double depth;
+};
+
+__global__ void gather_hits_kernel(const unsigned long long* first_hit, uint32_t n, const hd::MoveDesc* moves,
+                                   const unsigned long long* item_base, const double* depth, HitInfo* out) {
+    const uint32_t m = blockIdx.x * blockDim.x + threadIdx.x;
+    if (m >= n) return;
+    const unsigned long long key = first_hit[m];
+    out[m].key = key;
+    out[m].depth = 0;
+    if (key == kNoHit) return;
+    const uint32_t local = uint32_t(key >> 16), slot = uint32_t(key & 0xffff);
+    out[m].depth = depth[item_base[m] + static_cast<unsigned long long>(local) * moves[m].num_others + slot];
+}
+
+// ---------------------------------------------------------------------------------------
+// Device geometry (uploaded once per part, cached across batches)
+
+struct DeviceGeometry {
+    std::weak_ptr<const PartGeometry> source;  // the host geometry it was made from
+    DeviceBuffer v, tri, normal, vertex_normal, edge_normal, vertex_reliable, edge_reliable, nodes, prims, moments, deep;
+    hd::GeomView view;  // device pointers
+    size_t bytes = 0;
+};
+
+template <class T>
+DeviceBuffer upload_vector(const std::vector<T>& v, size_t& bytes) {
+    bytes += v.size() * sizeof(T);
+    return DeviceBuffer::from(v);
+}
+
+std::shared_ptr<const DeviceGeometry> upload_geometry(const std::shared_ptr<const PartGeometry>& g) {
+    auto d = std::make_shared<DeviceGeometry>();
+    d->source = g;
+    d->view = view(*g);  // counts, flags and box; pointers replaced below
+    size_t b = 0;
+    d->v = upload_vector(g->v, b);
+    d->tri = upload_vector(g->tri, b);
+    d->normal = upload_vector(g->normal, b);
+    d->vertex_normal = upload_vector(g->vertex_normal, b);
+    d->edge_normal = upload_vector(g->edge_normal, b);
+    d->vertex_reliable = upload_vector(g->vertex_reliable, b);
+    d->edge_reliable = upload_vector(g->edge_reliable, b);
+    d->nodes = upload_vector(g->bvh.nodes, b);
+    d->prims = upload_vector(g->bvh.prims, b);
+    d->moments = upload_vector(g->moments, b);
+    d->deep = upload_vector(g->deep, b);
+    d->view.v = d->v.as<const hd::V3>();
+    d->view.tri = d->tri.as<const hd::Tri3>();
+    d->view.normal = d->normal.as<const hd::V3>();
+    d->view.vertex_normal = d->vertex_normal.as<const hd::V3>();
+    d->view.edge_normal = d->edge_normal.as<const hd::V3>();
+    d->view.vertex_reliable = d->vertex_reliable.as<const uint8_t>();
+    d->view.edge_reliable = d->edge_reliable.as<const uint8_t>();
+    d->view.nodes = d->nodes.as<const BvhNode>();
+    d->view.prims = d->prims.as<const uint32_t>();
+    d->view.moments = d->moments.as<const hd::Moment>();
+    d->view.deep = d->deep.as<const hd::Deep>();
+    d->bytes = b;
+    return d;
+}
+
+std::mutex g_cache_mutex;
+std::unique_ptr<DeviceCache<DeviceGeometry>> g_cache;
+size_t g_cache_bytes = size_t(1) << 30;
+
+DeviceCache<DeviceGeometry>& geometry_cache() {
+    std::lock_guard<std::mutex> lock(g_cache_mutex);
+    if (!g_cache) g_cache = std::make_unique<DeviceCache<DeviceGeometry>>(g_cache_bytes);
+    return *g_cache;
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+uint32_t blocks(uint64_t n, uint32_t threads) { return uint32_t((n + threads - 1) / threads); }
+
+// Integration on the device: counts, host prefix sums, poses. Returns the device pose list.
+DeviceBuffer integrate_on_device(FlatMoves& f, double step, DeviceBuffer& d_moves, const DeviceBuffer& d_actions) {
+    const uint32_t M = uint32_t(f.moves.size());
+    DeviceBuffer d_counts(sizeof(uint32_t) * std::max<uint32_t>(M, 1));
+    count_poses_kernel<<<blocks(M, 128), 128>>>(d_moves.as<const hd::MoveDesc>(), M, d_actions.as<const double>(),
+                                                 step, d_counts.as<uint32_t>());
+    CADMATE_CUDA_CHECK_LAUNCH(count_poses_kernel);
+    std::vector<uint32_t> counts(M);
+    if (M) d_counts.download(counts.data(), sizeof(uint32_t) * M);
+    assign_pose_ranges(f, counts);
+    if (M) d_moves.upload(f.moves.data(), sizeof(hd::MoveDesc) * M);  // with first_pose
+    DeviceBuffer d_poses(sizeof(hd::PoseDesc) * std::max<uint64_t>(f.total_poses, 1));
+    integrate_kernel<<<blocks(M, 128), 128>>>(d_moves.as<const hd::MoveDesc>(), M, d_actions.as<const double>(), step,
+                                              d_poses.as<hd::PoseDesc>());
+    CADMATE_CUDA_CHECK_LAUNCH(integrate_kernel);
+    return d_poses;
+}
+
+int persistent_blocks() {
+    int device = 0, sms = 0, per_sm = 0;
+    CADMATE_CUDA_CHECK(cudaGetDevice(&device));
+    CADMATE_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
+    CADMATE_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, test_kernel, kTestThreads, 0));
+    return std::max(1, sms * std::max(1, per_sm));
+}
+
+}  // namespace
+
+void set_geometry_cache_bytes(size_t bytes) {
+    std::lock_guard<std::mutex> lock(g_cache_mutex);
+    g_cache_bytes = bytes;
+    g_cache.reset();
+}
+
+std::vector<hd::PoseDesc> integrate_poses_cuda(FlatMoves& f, double step) {
+    DeviceBuffer d_moves = DeviceBuffer::from(f.moves), d_actions = DeviceBuffer::from(f.actions);
+    DeviceBuffer d_poses = integrate_on_device(f, step, d_moves, d_actions);
+    std::vector<hd::PoseDesc> poses(f.total_poses);
+    if (!poses.empty()) d_poses.download(poses.data(), sizeof(hd::PoseDesc) * poses.size());
+    return poses;
+}
+
+std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& refs, const SweepOptions& opt,
+                                            GpuSweepStats* stats) {
+    GpuSweepStats st;
+    std::vector<TurnCollision> out(refs.size());
+    auto t0 = std::chrono::steady_clock::now();
+    FlatMoves f = flatten_moves(refs, opt);
+    const uint32_t M = uint32_t(f.moves.size());
+
+    // Geometry: from the cache, or uploaded now.
+    DeviceCache<DeviceGeometry>& cache = geometry_cache();
+    std::vector<std::shared_ptr<const DeviceGeometry>> held(f.geoms.size());
+    std::vector<hd::GeomView> views(f.geoms.size());
+    for (size_t i = 0; i < f.geoms.size(); ++i) {
+        auto d = cache.find(f.geom_keys[i]);
+        if (d && d->source.lock() != f.geoms[i]) d = nullptr;  // same key, other geometry: stale
+        if (d) {
+            ++st.cache_hits;
+        } else {
+            ++st.cache_misses;
+            d = upload_geometry(f.geoms[i]);
+            st.geometry_bytes_uploaded += d->bytes;
+            cache.insert(f.geom_keys[i], d, d->bytes);
+        }
+        views[i] = d->view;
+        held[i] = std::move(d);
+    }
+    DeviceBuffer d_geoms = DeviceBuffer::from(views), d_moves = DeviceBuffer::from(f.moves),
+                 d_others = DeviceBuffer::from(f.others), d_actions = DeviceBuffer::from(f.actions);
+    CADMATE_CUDA_CHECK(cudaDeviceSynchronize());
+    st.upload_ms = ms_since(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    DeviceBuffer d_poses = integrate_on_device(f, opt.step, d_moves, d_actions);
+    const uint64_t P = f.total_poses, I = f.total_items;
+    DeviceBuffer d_item_base = DeviceBuffer::from(f.item_base);
+    DeviceBuffer d_status(std::max<uint64_t>(I, 1)), d_depth(sizeof(double) * std::max<uint64_t>(I, 1));
+    d_status.fill_bytes(0, std::max<uint64_t>(I, 1));
+    DeviceBuffer d_first_hit(sizeof(unsigned long long) * std::max<uint32_t>(M, 1));
+    d_first_hit.fill_bytes(0xff, sizeof(unsigned long long) * std::max<uint32_t>(M, 1));
+    CADMATE_CUDA_CHECK(cudaDeviceSynchronize());
+    st.integrate_ms = ms_since(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    DeviceBuffer d_work, d_clearance, d_counters(3 * sizeof(unsigned long long));
+    const int test_blocks = persistent_blocks();
+    for (uint32_t stride : {16u, 4u, 1u}) {
+        if (P == 0) break;
+        d_counters.fill_bytes(0, 3 * sizeof(unsigned long long));
+        unsigned int* work_count = d_counters.as<unsigned int>();
+        unsigned int* next = work_count + 1;
+        unsigned long long* patches = d_counters.as<unsigned long long>() + 1;
+        // Worst case every unresolved item of the stride's poses: at most I.
+        const uint64_t cap = std::max<uint64_t>(I, 1);
+        if (d_work.bytes() < cap * sizeof(uint2)) {
+            d_work = DeviceBuffer(cap * sizeof(uint2));
+            d_clearance = DeviceBuffer(cap * sizeof(double));
+        }
+        select_kernel<<<blocks(P, 256), 256>>>(d_poses.as<const hd::PoseDesc>(), uint32_t(P),
+                                               d_moves.as<const hd::MoveDesc>(),
+                                               d_item_base.as<const unsigned long long>(), d_status.as<const uint8_t>(),
+                                               d_first_hit.as<const unsigned long long>(), stride, d_work.as<uint2>(),
+                                               work_count);
+        CADMATE_CUDA_CHECK_LAUNCH(select_kernel);
+        unsigned int n = 0;
+        d_counters.download(&n, sizeof(n));
+        ++st.rounds;
+        if (n == 0) continue;
+        st.tested += n;
+        test_kernel<<<test_blocks, kTestThreads>>>(
+            d_work.as<const uint2>(), n, next, d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
+            d_others.as<const hd::OtherDesc>(), d_geoms.as<const hd::GeomView>(),
+            d_item_base.as<const unsigned long long>(), opt.eps, opt.eps / 4, d_status.as<uint8_t>(),
+            d_depth.as<double>(), d_clearance.as<double>(), d_first_hit.as<unsigned long long>(), patches);
+        CADMATE_CUDA_CHECK_LAUNCH(test_kernel);
+        cover_kernel<<<blocks(n, 128), 128>>>(d_work.as<const uint2>(), n, d_clearance.as<const double>(),
+                                              d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
+                                              d_item_base.as<const unsigned long long>(), d_status.as<uint8_t>());
+        CADMATE_CUDA_CHECK_LAUNCH(cover_kernel);
+    }
+    CADMATE_CUDA_CHECK(cudaDeviceSynchronize());
+    st.sweep_ms = ms_since(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    DeviceBuffer d_hits(sizeof(HitInfo) * std::max<uint32_t>(M, 1));
+    gather_hits_kernel<<<blocks(M, 128), 128>>>(d_first_hit.as<const unsigned long long>(), M,
+                                                d_moves.as<const hd::MoveDesc>(),
+                                                d_item_base.as<const unsigned long long>(), d_depth.as<const double>(),
+                                                d_hits.as<HitInfo>());
+    CADMATE_CUDA_CHECK_LAUNCH(gather_hits_kernel);
+    std::vector<HitInfo> hits(M);
+    if (M) d_hits.download(hits.data(), sizeof(HitInfo) * M);
+    for (size_t r = 0; r < refs.size(); ++r) {
+        const int64_t m = f.move_of_ref[r];
+        if (m == -2) {  // too long for the pose list: the CPU sweeps it
+            out[r] = sweep_move(*refs[r].assembly, *refs[r].geometry, *refs[r].move, opt);
+            ++st.cpu_moves;
+            continue;
+        }
+        if (m < 0 || hits[size_t(m)].key == kNoHit) continue;
+        const uint32_t local = uint32_t(hits[size_t(m)].key >> 16), slot = uint32_t(hits[size_t(m)].key & 0xffff);
+        hd::PoseDesc pose;
+        d_poses.download(&pose, sizeof(pose), sizeof(hd::PoseDesc) * (f.moves[size_t(m)].first_pose + local));
+        out[r] = contact_of(f, refs, r, pose, slot, hits[size_t(m)].depth);
+    }
+    st.download_ms = ms_since(t0);
+    st.moves = M;
+    st.poses = P;
+    st.items = I;
+    if (stats) *stats = st;
+    return out;
+}
+
+}  // namespace cadmate::gpu
