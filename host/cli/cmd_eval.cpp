@@ -10,8 +10,10 @@
 
 #include "cli/commands.hpp"
 #include "data/dataset_io.hpp"
+#include "device/device_select.hpp"
 #include "metrics/eval_inputs.hpp"
 #include "metrics/evaluate.hpp"
+#include "metrics/evaluate_gpu.hpp"
 #include "metrics/poses_reader.hpp"
 #include "report/eval_writer.hpp"
 #include "report/points_writer.hpp"
@@ -24,6 +26,7 @@ struct EvalArgs {
     std::string pick = "first";
     std::string device = "auto";
     size_t points = 2048;
+    size_t gpu_cache_mb = kDefaultGpuCacheMb;
     uint64_t seed = 0;
     double tau = 0.01;
     int threads = 0;
@@ -35,11 +38,14 @@ int run_eval(const EvalArgs& args) {
         spdlog::error("give exactly one of --rollouts and --poses");
         return kExitUsage;
     }
-    if (args.device == "cuda") {
-        spdlog::error("--device cuda: this build has no CUDA kernels yet (the CPU computes every metric)");
+    DeviceChoice device;
+    try {
+        device = select_device(args.device);
+    } catch (const DeviceUnavailable& e) {
+        spdlog::error("{}", e.what());
         return kExitFailure;
     }
-    spdlog::info("device: cpu ({} requested)", args.device);
+    spdlog::info("device: {} ({} requested)", device.detail, args.device);
     std::unique_ptr<tbb::global_control> limit;  // covers executing the rollouts too
     if (args.threads > 0)
         limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(args.threads));
@@ -51,6 +57,8 @@ int run_eval(const EvalArgs& args) {
 
     EvalRunInfo info;
     info.dataset = args.dataset;
+    info.device = device_name(device.device);
+    info.device_detail = device.detail;
     info.options.points = args.points;
     info.options.seed = args.seed;
     info.options.tau = args.tau;
@@ -68,7 +76,19 @@ int run_eval(const EvalArgs& args) {
     }
     const auto t1 = std::chrono::steady_clock::now();
 
-    const EvalReport report = evaluate(dataset, inputs, info.options);
+    EvalReport report;
+    if (device.device == Device::Cuda) {
+        // One eval is one batch; the cache pays off when a process scores several.
+        SampleCache cache(args.gpu_cache_mb << 20);
+        GpuEvalStats st;
+        report = evaluate_gpu(dataset, inputs, info.options, cache, &st);
+        spdlog::info("gpu: {} assemblies uploaded ({:.1f} MB, {:.3f} s), {} cached; {} Chamfer pairs: "
+                     "metrics {:.3f} s, MMD {:.3f} s",
+                     st.assemblies_uploaded, double(st.bytes_uploaded) / 1e6, st.upload_s, st.cache_hits, st.pairs,
+                     st.chamfer_s, st.mmd_s);
+    } else {
+        report = evaluate(dataset, inputs, info.options);
+    }
     const auto t2 = std::chrono::steady_clock::now();
     for (const auto& b : report.bad_lines) spdlog::warn("bad line: {}", b.error);
     for (const auto& s : report.skipped)
@@ -123,7 +143,12 @@ Runner add_eval(CLI::App& app) {
     app.add_option("--out", args->out, "JSON report (raw values: CD, MMD not x1000; PA in [0,1])");
     app.add_option("--points-out", args->points_out, "Write the clouds as DIR/<assembly>/<part>.{pred,gt}.ply");
     app.add_flag("--strict", args->strict, "Exit 1 when any input line is bad");
-    app.add_option("--device", args->device, "cpu|cuda|auto")->check(CLI::IsMember({"cpu", "cuda", "auto"}))->capture_default_str();
+    app.add_option("--device", args->device, "cpu|cuda|auto (auto: cuda when built with it and a GPU is present)")
+        ->check(CLI::IsMember({"cpu", "cuda", "auto"}))
+        ->capture_default_str();
+    app.add_option("--gpu-cache-mb", args->gpu_cache_mb, "Bound of the GPU's surface-sample cache (LRU by assembly), MiB")
+        ->check(CLI::Range(size_t(1), size_t(1) << 20))
+        ->capture_default_str();
     return [args] { return run_eval(*args); };
 }
 

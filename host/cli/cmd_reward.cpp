@@ -14,6 +14,7 @@
 #include "data/embedded_default.hpp"
 #include "report/rewards_writer.hpp"
 #include "score/batch.hpp"
+#include "device/device_select.hpp"
 #include "sweep/sweep_rollout.hpp"
 
 namespace cadmate::cli {
@@ -37,11 +38,16 @@ int run_reward(const RewardArgs& args) {
         spdlog::error("give both --dataset and --rollouts, or neither for the embedded default");
         return kExitUsage;
     }
-    if (args.device == "cuda") {
-        spdlog::error("--device cuda: this build has no CUDA kernels yet (the CPU engine scores everything)");
+    DeviceChoice device;
+    try {
+        device = select_device(args.device);
+    } catch (const std::exception& e) {
+        spdlog::error("--device {}: {}", args.device, e.what());
         return kExitFailure;
     }
-    spdlog::info("device: cpu ({} requested)", args.device);
+    // The GPU runs the sweeps (the work); parsing, execution and rewards stay on the CPU.
+    spdlog::info("device: {} ({} requested){}", device.detail, args.device,
+                 device.device == Device::Cuda ? ": collision sweeps on the GPU" : "");
 
     BatchOptions opt;
     opt.config = args.reward.resolve();
@@ -78,7 +84,12 @@ int run_reward(const RewardArgs& args) {
         so.step = opt.collisions.step;
         so.dense = args.sweep == "dense";
         so.collide_with_all = args.collide_with == "all";
-        opt.sweep = make_sweep_function(cache, so, &totals);
+        if (device.device == Device::Cuda) {
+            if (so.dense) spdlog::warn("--sweep dense: the GPU engine always proves its skipped poses (same results)");
+            opt.batch_sweep = make_gpu_batch_sweep_function(cache, so, &totals);
+        } else {
+            opt.sweep = make_sweep_function(cache, so, &totals);
+        }
         spdlog::info("collisions on: eps {}, step {}, collide with {}, {} sweep", so.eps, so.step, args.collide_with,
                      args.sweep);
     } else {
@@ -114,10 +125,10 @@ int run_reward(const RewardArgs& args) {
     std::fprintf(stderr,
                  "summary: %zu rollouts (%zu scored, %zu bad lines) | mean reward %.4f | pass rate %.1f%% | "
                  "format rate %.3f | spatial %.4f | collision-free %.4f (collisions %s) | %.0f rollouts/s "
-                 "(%d threads, cpu)\n",
+                 "(%d threads, %s)\n",
                  s.rollouts, s.scored, s.bad, s.mean_reward, 100.0 * s.pass_rate, s.format_rate, s.mean_spatial,
                  s.mean_collision_free, opt.collisions.on ? "on" : "off", secs > 0 ? double(s.rollouts) / secs : 0.0,
-                 args.threads > 0 ? args.threads : int(std::thread::hardware_concurrency()));
+                 args.threads > 0 ? args.threads : int(std::thread::hardware_concurrency()), device.detail.c_str());
     if (opt.collisions.on)
         std::fprintf(stderr, "sweeps: %llu moves, %llu poses on the dense schedule, %llu checked (%.1f%% skipped), %llu pair tests\n",
                      (unsigned long long)totals.sweeps.load(), (unsigned long long)totals.poses.load(),

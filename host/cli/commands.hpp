@@ -18,8 +18,13 @@ Runner add_reward(CLI::App& app);
 Runner add_synth(CLI::App& app);
 Runner add_filter(CLI::App& app);
 Runner add_validate(CLI::App& app);
+#if CADMATE_HAVE_RENDER  // left out of the device machine's build (-DCADMATE_RENDER=OFF)
 Runner add_render(CLI::App& app);
 Runner add_report(CLI::App& app);
+#endif
 Runner add_eval(CLI::App& app);
+Runner add_tokenize(CLI::App& app);
+Runner add_lm(CLI::App& app);
+Runner add_generate(CLI::App& app);
 
 }  // namespace cadmate::cli

@@ -28,9 +28,14 @@ int main(int argc, char** argv) {
     reg(cadmate::cli::add_synth, "synth", "Write a procedural synthetic dataset");
     reg(cadmate::cli::add_filter, "filter", "pass@k data filter over a rewards JSONL");
     reg(cadmate::cli::add_validate, "validate", "Load a dataset, print its errors and warnings");
+#if CADMATE_HAVE_RENDER
     reg(cadmate::cli::add_render, "render", "Render an assembly and a rollout headless (SPEC 8): reference, views, parts, animation");
     reg(cadmate::cli::add_report, "report", "Static HTML report of a rewards JSONL, with images");
+#endif
     reg(cadmate::cli::add_eval, "eval", "Evaluation metrics of SPEC 7 (CD, PA, MMD) for rollouts or poses");
+    reg(cadmate::cli::add_tokenize, "tokenize", "Token ids of a text under a tokenizer.json, as a JSON array");
+    reg(cadmate::cli::add_lm, "lm", "Run a Qwen3 checkpoint on one prompt (CPU): generated ids and text as JSON");
+    reg(cadmate::cli::add_generate, "generate", "Sample K rollouts per assembly with a Qwen3 checkpoint (Fig. 13 prompt) into a rollouts JSONL");
 
     try {
         app.parse(argc, argv);

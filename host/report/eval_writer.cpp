@@ -24,6 +24,8 @@ nlohmann::ordered_json eval_report_json(const EvalReport& rep, const EvalRunInfo
     j["dataset"] = info.dataset;
     j["input"] = info.input;
     j["input_kind"] = info.input_kind;
+    j["device"] = info.device;
+    j["device_detail"] = info.device_detail;
     j["pick"] = pick_name(info.options.pick);
     j["points"] = info.options.points;
     j["seed"] = info.options.seed;

@@ -16,6 +16,8 @@ namespace cadmate {
 // What the report says about its own run, echoed at the top of the JSON.
 struct EvalRunInfo {
     std::string dataset, input, input_kind;  // input_kind: "rollouts" | "poses"
+    std::string device = "cpu";              // which device computed the metrics: "cpu" | "cuda"
+    std::string device_detail = "cpu";       // e.g. "cuda:0 (NVIDIA H100 80GB HBM3, 132 SMs)"
     EvalOptions options;
 };
 

@@ -40,7 +40,8 @@ FlatMoves flatten_moves(const std::vector<SweepMoveRef>& refs, const SweepOption
         m.first_action = uint32_t(f.actions.size() / 6);
         m.num_actions = uint32_t(mv.actions.size());
         for (const Action& act : mv.actions) f.actions.insert(f.actions.end(), act.begin(), act.end());
-        if (hd::move_pose_count(m, f.actions.data(), opt.step) > kMaxGpuPosesPerMove) {
+        const uint32_t poses = hd::move_pose_count(m, f.actions.data(), opt.step);
+        if (poses > kMaxGpuPosesPerMove) {
             f.actions.resize(6 * m.first_action);
             f.others.resize(m.first_other);
             f.move_of_ref[r] = -2;
@@ -48,6 +49,8 @@ FlatMoves flatten_moves(const std::vector<SweepMoveRef>& refs, const SweepOption
         }
         f.move_of_ref[r] = int64_t(f.moves.size());
         f.moves.push_back(m);
+        f.planned_poses += poses;
+        f.planned_items += uint64_t(poses) * m.num_others;
     }
     return f;
 }

@@ -32,6 +32,9 @@ struct FlatMoves {
     std::vector<int64_t> move_of_ref;
     std::vector<uint64_t> item_base;  // per move: first (pose, other) item
     uint64_t total_poses = 0, total_items = 0;
+    // Dense poses and (pose, other) items of the batch, known at flattening time (the GPU
+    // splits a batch whose lists would not fit its index types or memory).
+    uint64_t planned_poses = 0, planned_items = 0;
 };
 
 // Moves whose dense schedule has more poses than this go to the CPU (a hostile action

@@ -1,5 +1,7 @@
 #include "sweep/sweep_rollout.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <stdexcept>
 
 #include "sweep/flat_moves.hpp"
@@ -44,6 +46,12 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
         size_t k = 0;
         for (size_t i = 0; i < assemblies.size(); ++i)
             for (size_t m = 0; m < executions[i]->moves.size(); ++m) out[i].push_back(flat[k++]);
+        spdlog::info("gpu sweep: {} moves, {} dense poses, {} (pose, part) items, {} tested in {} rounds | "
+                     "upload {:.1f} ms ({} geometries new, {} cached), integration {:.1f} ms, sweep {:.1f} ms, "
+                     "results {:.1f} ms{}",
+                     stats.moves, stats.poses, stats.items, stats.tested, stats.rounds, stats.upload_ms,
+                     stats.cache_misses, stats.cache_hits, stats.integrate_ms, stats.sweep_ms, stats.download_ms,
+                     stats.cpu_moves ? fmt::format(" ({} over-long moves on the CPU)", stats.cpu_moves) : "");
         if (totals) {
             totals->poses += stats.poses;
             totals->checked += stats.tested;  // (pose, part) items tested

@@ -255,6 +255,23 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
     std::vector<TurnCollision> out(refs.size());
     auto t0 = std::chrono::steady_clock::now();
     FlatMoves f = flatten_moves(refs, opt);
+    // 32-bit pose indices and ~9 bytes of state per item: split batches beyond that.
+    if (refs.size() > 1 && (f.planned_poses > (uint64_t(1) << 30) || f.planned_items > (uint64_t(1) << 28))) {
+        const size_t half = refs.size() / 2;
+        GpuSweepStats a, b;
+        std::vector<TurnCollision> first = sweep_moves_cuda({refs.begin(), refs.begin() + half}, opt, &a);
+        std::vector<TurnCollision> second = sweep_moves_cuda({refs.begin() + half, refs.end()}, opt, &b);
+        first.insert(first.end(), std::make_move_iterator(second.begin()), std::make_move_iterator(second.end()));
+        if (stats) {
+            *stats = a;
+            stats->upload_ms += b.upload_ms, stats->integrate_ms += b.integrate_ms, stats->sweep_ms += b.sweep_ms;
+            stats->download_ms += b.download_ms, stats->moves += b.moves, stats->poses += b.poses;
+            stats->items += b.items, stats->tested += b.tested, stats->cpu_moves += b.cpu_moves;
+            stats->geometry_bytes_uploaded += b.geometry_bytes_uploaded, stats->cache_hits += b.cache_hits;
+            stats->cache_misses += b.cache_misses, stats->rounds += b.rounds;
+        }
+        return first;
+    }
     const uint32_t M = uint32_t(f.moves.size());
 
     // Geometry: from the cache, or uploaded now.

@@ -1,0 +1,38 @@
+// Autoregressive generation with the CPU Qwen3: one prefill of the prompt, its KV cache
+// copied to each of K samples, then batched decode steps over the samples still running.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "model/qwen3/qwen3_cpu.hpp"
+#include "model/sampling/sampler.hpp"
+#include "model/tokenizer/bpe_tokenizer.hpp"
+
+namespace cadmate::model {
+
+struct GenerateOptions {
+    int max_new = 256;
+    SamplingParams sampling;
+    std::uint64_t seed = 0;
+    std::vector<int> stop_ids;                // generation ends after emitting one (kept in ids)
+    std::vector<std::string> stop_strings;    // ends once the decoded text contains one (needs a tokenizer)
+    bool keep_logits = false;                 // record each step's raw logits (debugging, golden checks)
+};
+
+struct Generation {
+    std::vector<int> ids;        // generated tokens only
+    std::vector<float> logprobs;  // one per id: log_softmax(logits / T)[id]
+    std::vector<float> kept_mass;
+    std::string finish;  // "stop_token" | "stop_string" | "length"
+    std::vector<std::vector<float>> step_logits;
+};
+
+// Sample i of this call uses the random stream (seed, first_sample + i).
+std::vector<Generation> generate(const Qwen3Cpu& model, const BpeTokenizer* tokenizer, std::span<const int> prompt,
+                                 int samples, const GenerateOptions& opt, std::uint64_t first_sample = 0,
+                                 std::vector<float>* prompt_logits = nullptr);
+
+}  // namespace cadmate::model

@@ -1,0 +1,129 @@
+#include "model/qwen3/qwen3_cpu.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "model/common/model_error.hpp"
+#include "model/qwen3/kernels.hpp"
+
+namespace cadmate::model {
+
+Qwen3Cpu::Qwen3Cpu(Qwen3Weights weights)
+    : w_(std::move(weights)), inv_freq_(cpu::rope_inv_freq(w_.config.head_dim, w_.config.rope_theta)) {}
+
+namespace {
+void check_token(int t, int vocab) {
+    if (t < 0 || t >= vocab)
+        throw ModelError("token id " + std::to_string(t) + " outside the model's vocab [0, " + std::to_string(vocab) + ")");
+}
+}  // namespace
+
+std::vector<float> Qwen3Cpu::prefill(KVCache& cache, std::span<const int> tokens, bool all_logits) const {
+    if (tokens.empty()) throw ModelError("prefill: no tokens");
+    std::vector<Row> rows;
+    std::vector<int> out;
+    for (std::size_t i = 0; i < tokens.size(); ++i) {
+        check_token(tokens[i], w_.config.vocab_size);
+        rows.push_back({&cache, cache.length() + static_cast<int>(i), tokens[i]});
+        if (all_logits || i + 1 == tokens.size()) out.push_back(static_cast<int>(i));
+    }
+    return run(rows, out);
+}
+
+std::vector<float> Qwen3Cpu::decode(std::span<KVCache* const> caches, std::span<const int> tokens) const {
+    if (caches.size() != tokens.size()) throw ModelError("decode: one token per sequence");
+    std::set<const KVCache*> seen;
+    std::vector<Row> rows;
+    std::vector<int> out;
+    for (std::size_t i = 0; i < caches.size(); ++i) {
+        if (!seen.insert(caches[i]).second) throw ModelError("decode: a sequence appears twice in one step");
+        check_token(tokens[i], w_.config.vocab_size);
+        rows.push_back({caches[i], caches[i]->length(), tokens[i]});
+        out.push_back(static_cast<int>(i));
+    }
+    return run(rows, out);
+}
+
+std::vector<float> Qwen3Cpu::run(const std::vector<Row>& rows, const std::vector<int>& out_rows) const {
+    const Qwen3Config& c = w_.config;
+    const int R = static_cast<int>(rows.size()), Hd = c.hidden_size, I = c.intermediate_size;
+    const int NH = c.num_attention_heads, NKV = c.num_key_value_heads, D = c.head_dim;
+    const int QD = NH * D, KD = NKV * D, group = NH / NKV;
+    const auto sz = [](int a, int b) { return static_cast<std::size_t>(a) * static_cast<std::size_t>(b); };
+
+    std::map<KVCache*, int> end;  // each cache's length after this step
+    for (const auto& r : rows) end[r.cache] = std::max(end[r.cache], r.pos + 1);
+    for (auto& [cache, n] : end) cache->reserve(n);
+
+    std::vector<float> h(sz(R, Hd)), xn(sz(R, Hd)), q(sz(R, QD)), k(sz(R, KD)), v(sz(R, KD)), att(sz(R, QD)),
+        tmp(sz(R, Hd)), gate(sz(R, I)), up(sz(R, I));
+    for (int r = 0; r < R; ++r)
+        std::copy_n(w_.embed.data() + sz(rows[static_cast<std::size_t>(r)].token, Hd), Hd, h.data() + sz(r, Hd));
+    const float scale = 1.0f / std::sqrt(static_cast<float>(D));
+    const auto bias = [](const std::vector<float>& b) { return b.empty() ? nullptr : b.data(); };
+
+    for (int l = 0; l < c.num_hidden_layers; ++l) {
+        const Qwen3LayerWeights& L = w_.layers[static_cast<std::size_t>(l)];
+        cpu::rms_norm_to(h.data(), xn.data(), R, Hd, L.input_norm.data(), c.rms_norm_eps);
+        cpu::linear(xn.data(), R, Hd, L.q_proj.data(), QD, bias(L.q_bias), q.data());
+        cpu::linear(xn.data(), R, Hd, L.k_proj.data(), KD, bias(L.k_bias), k.data());
+        cpu::linear(xn.data(), R, Hd, L.v_proj.data(), KD, bias(L.v_bias), v.data());
+        tbb::parallel_for(0, R, [&](int r) {
+            const Row& row = rows[static_cast<std::size_t>(r)];
+            float* qr = q.data() + sz(r, QD);
+            float* kr = k.data() + sz(r, KD);
+            cpu::rms_norm(qr, NH, D, D, L.q_norm.data(), c.rms_norm_eps);  // per-head q/k norm
+            cpu::rms_norm(kr, NKV, D, D, L.k_norm.data(), c.rms_norm_eps);
+            cpu::rope(qr, NH, D, row.pos, inv_freq_);
+            cpu::rope(kr, NKV, D, row.pos, inv_freq_);
+            std::copy_n(kr, KD, row.cache->k(l, row.pos));
+            std::copy_n(v.data() + sz(r, KD), KD, row.cache->v(l, row.pos));
+        });
+        // Causal GQA attention: row r sees its own sequence's positions 0..pos.
+        tbb::parallel_for(0, R * NH, [&](int task) {
+            const int r = task / NH, hh = task % NH, kvh = hh / group;
+            const Row& row = rows[static_cast<std::size_t>(r)];
+            const float* qh = q.data() + sz(r, QD) + sz(hh, D);
+            std::vector<float> s(static_cast<std::size_t>(row.pos + 1));
+            float mx = -INFINITY;
+            for (int p = 0; p <= row.pos; ++p) {
+                const float* kp = row.cache->k(l, p) + sz(kvh, D);
+                float dot = 0;
+                for (int i = 0; i < D; ++i) dot += qh[i] * kp[i];
+                s[static_cast<std::size_t>(p)] = dot * scale;
+                mx = std::max(mx, dot * scale);
+            }
+            float sum = 0;
+            for (auto& x : s) sum += (x = std::exp(x - mx));
+            float* o = att.data() + sz(r, QD) + sz(hh, D);
+            std::fill_n(o, D, 0.0f);
+            for (int p = 0; p <= row.pos; ++p) {
+                const float wgt = s[static_cast<std::size_t>(p)] / sum;
+                const float* vp = row.cache->v(l, p) + sz(kvh, D);
+                for (int i = 0; i < D; ++i) o[i] += wgt * vp[i];
+            }
+        });
+        cpu::linear(att.data(), R, QD, L.o_proj.data(), Hd, bias(L.o_bias), tmp.data());
+        for (std::size_t i = 0; i < h.size(); ++i) h[i] += tmp[i];
+        cpu::rms_norm_to(h.data(), xn.data(), R, Hd, L.post_norm.data(), c.rms_norm_eps);
+        cpu::linear(xn.data(), R, Hd, L.gate_proj.data(), I, nullptr, gate.data());
+        cpu::linear(xn.data(), R, Hd, L.up_proj.data(), I, nullptr, up.data());
+        cpu::swiglu(gate.data(), up.data(), gate.size());
+        cpu::linear(gate.data(), R, I, L.down_proj.data(), Hd, nullptr, tmp.data());
+        for (std::size_t i = 0; i < h.size(); ++i) h[i] += tmp[i];
+    }
+    for (auto& [cache, n] : end) cache->set_length(std::max(cache->length(), n));
+
+    const int O = static_cast<int>(out_rows.size());
+    std::vector<float> sel(sz(O, Hd)), logits(sz(O, c.vocab_size));
+    for (int i = 0; i < O; ++i) std::copy_n(h.data() + sz(out_rows[static_cast<std::size_t>(i)], Hd), Hd, sel.data() + sz(i, Hd));
+    cpu::rms_norm(sel.data(), O, Hd, Hd, w_.final_norm.data(), c.rms_norm_eps);
+    cpu::linear(sel.data(), O, Hd, w_.lm_head_data(), c.vocab_size, nullptr, logits.data());
+    return logits;
+}
+
+}  // namespace cadmate::model

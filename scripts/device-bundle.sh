@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Builds the device machine's binaries HERE (docs/gpu.md) and packs them into .device/ for
+# the device call to carry (`carry: [".device"]`): CUDA on, rendering off (no Mesa there),
+# Release, in build-device/. The device machine has nvcc and cmake but none of Debian's
+# -dev packages, so the engine is built here and its shared libraries travel with it:
+# every library ldd names except the C/C++ runtime (glibc, libstdc++, libgcc_s, libm),
+# which the device machine has; a copy of libstdc++/libgcc_s goes in lib/compat in case its
+# are older. Everything is one xz-compressed tarball (libembree3 alone is 43 MB raw; the
+# whole call may carry 64 MiB).
+#   scripts/device-bundle.sh            # build and pack
+#   JOBS=2 scripts/device-bundle.sh     # parallel build jobs (default 2: shared machine)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+B=build-device
+JOBS=${JOBS:-2}
+
+[ -x /usr/local/cuda/bin/nvcc ] || { echo "device-bundle: no nvcc at /usr/local/cuda/bin" >&2; exit 1; }
+cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCADMATE_CUDA=ON -DCADMATE_RENDER=OFF \
+  -DCADMATE_TESTS=ON -DCADMATE_BENCH=ON -DCADMATE_FUZZ=OFF >/dev/null
+ninja -C "$B" -t targets all | grep -q '^libcadmate_cuda.a' ||
+  { echo "device-bundle: CUDA was not enabled in $B (see its CMake output)" >&2; exit 1; }
+# TARGETS="cadmate cadmate_tests ..." builds only those (a loaded build machine).
+cmake --build "$B" -j"$JOBS" ${TARGETS:+--target $TARGETS}
+
+grep -qxF '/.device/' .git/info/exclude 2>/dev/null || echo '/.device/' >> .git/info/exclude
+stage=$(mktemp -d)
+trap 'rm -rf "$stage"' EXIT
+mkdir -p "$stage/bin" "$stage/lib/compat"
+bins=("$B/cadmate" "$B/cadmate_tests")
+for f in "$B"/bench_*; do [ -x "$f" ] && [ -f "$f" ] && bins+=("$f"); done
+for f in "$B"/sweep_*_check "$B"/rollouts_around_gt; do [ -x "$f" ] && [ -f "$f" ] && bins+=("$f"); done
+for f in "${bins[@]}"; do
+  cp "$f" "$stage/bin/"
+  strip --strip-unneeded "$stage/bin/$(basename "$f")"
+done
+# Shared libraries, resolved by the loader here, minus the runtime the device machine has.
+system_re='/(ld-linux[^/]*|libc|libm|libmvec|libpthread|libdl|librt|libutil|libresolv|libstdc\+\+|libgcc_s)\.so'
+for f in "${bins[@]}"; do ldd "$f"; done | awk '/=> \// {print $3}' | sort -u | while read -r lib; do
+  if [[ "$lib" =~ $system_re ]]; then continue; fi
+  cp -L "$lib" "$stage/lib/"
+done
+for lib in libstdc++.so.6 libgcc_s.so.1; do
+  p=$(ldconfig -p | awk -v l="$lib" '$1 == l && /x86-64/ {print $NF; exit}')
+  [ -n "$p" ] && cp -L "$p" "$stage/lib/compat/"
+done
+git rev-parse HEAD > "$stage/COMMIT" 2>/dev/null || true
+git status --short > "$stage/DIRTY" 2>/dev/null || true
+ls -l "$stage/bin" "$stage/lib" "$stage/lib/compat" > "$stage/MANIFEST"
+
+rm -rf .device
+mkdir -p .device
+tar -C "$stage" -cf - . | xz -T"$JOBS" -6 > .device/bundle.tar.xz
+size=$(stat -c %s .device/bundle.tar.xz)
+cp "$stage/MANIFEST" .device/MANIFEST
+echo "device-bundle: .device/bundle.tar.xz $((size / 1024 / 1024)) MiB ($size bytes):"
+cat "$stage/MANIFEST"
+if [ "$size" -gt $((48 * 1024 * 1024)) ]; then
+  echo "device-bundle: the bundle is over 48 MiB: with the working tree it may pass the 64 MiB a call carries" >&2
+  exit 1
+fi

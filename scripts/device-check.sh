@@ -1,0 +1,245 @@
+#!/usr/bin/env bash
+# Runs ON the device machine, in the repository root, with .device/ carried (made here by
+# scripts/device-bundle.sh): GPU tests, the same under compute-sanitizer, benchmarks, an
+# end-to-end eval parity run. Logs and one figures JSON go under $OUT (at most 8 files
+# come back, none deeper than 2 folders: this writes 5, flat).
+#   scripts/device-check.sh all                 # = env tests sanitize bench eval
+#   scripts/device-check.sh tests bench         # any list of stages, in that order
+#   stages: env tests sanitize bench eval sweep reward (= all), cputests (the whole suite; not in all)
+# Sizes of the sweep stages (environment): SWEEP_COUNT assemblies x SWEEP_PER rollouts
+# (default 250 x 8), REWARD_ASSEMBLIES x 8 rollouts on the GPU (default 32), the CPU on
+# REWARD_CPU_ASSEMBLIES x 8 of the same (default 4). Real data: .device/real.tar.xz if carried.
+# A stage is a function stage_<name> below; add one (e.g. stage_sweep) and name it.
+# Figures: stages add "key": value lines to $FIG (one JSON per line), merged at the end.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+OUT=${OUT:-/tmp/device-check-out}
+mkdir -p "$OUT"
+LOG="$OUT/device-check.log"
+FIG_LINES=$(mktemp)
+STATUS=0
+: > "$LOG"
+
+say() { echo "[device-check] $*" | tee -a "$LOG"; }
+# run NAME CMD...: runs a command with its output in the log; a failure marks the run.
+run() {
+  local name=$1; shift
+  say "--- $name: $*"
+  "$@" >> "$LOG" 2>&1
+  local rc=$?
+  say "--- $name: exit $rc"
+  [ $rc -eq 0 ] || STATUS=1
+  echo "{\"${name}_exit\": $rc}" >> "$FIG_LINES"
+  return $rc
+}
+
+# Unpack the bundle into a temporary folder; the C++ runtime of the device machine is used
+# unless the binaries need a newer one (then lib/compat from the build machine).
+[ -f .device/bundle.tar.xz ] || { echo "no .device/bundle.tar.xz: run scripts/device-bundle.sh here and carry .device" >&2; exit 1; }
+D=$(mktemp -d)
+tar -C "$D" -xJf .device/bundle.tar.xz
+BIN="$D/bin"
+export LD_LIBRARY_PATH="$D/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+if ! "$BIN/cadmate" --version >/dev/null 2>"$D/ver.err"; then
+  cat "$D/ver.err" >> "$LOG"
+  export LD_LIBRARY_PATH="$D/lib:$D/lib/compat${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+  say "using the bundled libstdc++/libgcc_s (lib/compat)"
+fi
+# The real data, when carried (.device/real.tar.xz), for the GPU tests and the sweep stage.
+if [ -f .device/real.tar.xz ]; then
+  mkdir -p "$D/real" && tar -C "$D/real" -xJf .device/real.tar.xz && export CADMATE_REAL_DATA="$D/real"
+fi
+GPU_FILTER='*Gpu*:*Cuda*'
+# The sanitizers run the small GPU tests: racecheck is far too slow for the big batch.
+SAN_FILTER='ChamferGpu.SmallBatchForTheSanitizers:ChamferGpu.ManySmallPairsAndAnInvalidBatch:CudaDevice*:GpuSweep.PoseIntegration*:GpuSweep.GeometryCache*'
+
+stage_env() {
+  say "commit $(cat "$D/COMMIT" 2>/dev/null) (dirty files at bundling: $(wc -l < "$D/DIRTY" 2>/dev/null))"
+  run nvidia_smi nvidia-smi
+  run version "$BIN/cadmate" --version
+  local name
+  name=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1)
+  echo "{\"gpu\": \"$name\"}" >> "$FIG_LINES"
+}
+
+stage_tests() {
+  run gpu_tests "$BIN/cadmate_tests" --gtest_filter="$GPU_FILTER"
+}
+
+# Not in `all`: the whole suite on the device machine. Tests that run the CLI or read files
+# by the build machine's compiled-in paths (CADMATE_CLI_PATH, CADMATE_SOURCE_DIR) fail there.
+stage_cputests() {
+  run all_tests "$BIN/cadmate_tests" --gtest_brief=1
+}
+
+stage_sanitize() {
+  local S="$OUT/sanitizer.log"
+  : > "$S"
+  for tool in memcheck racecheck; do
+    say "--- compute-sanitizer $tool"
+    timeout "${SAN_TIMEOUT:-150}" compute-sanitizer --tool "$tool" --error-exitcode 3 \
+      "$BIN/cadmate_tests" --gtest_filter="$SAN_FILTER" >> "$S" 2>&1
+    local rc=$?
+    say "--- compute-sanitizer $tool: exit $rc (124 = timed out)"
+    grep -E "ERROR SUMMARY|RACECHECK SUMMARY|hazard" "$S" | tail -3 | tee -a "$LOG"
+    [ $rc -eq 0 ] || STATUS=1
+    echo "{\"sanitizer_${tool}_exit\": $rc}" >> "$FIG_LINES"
+  done
+}
+
+stage_bench() {
+  local J="$OUT/bench.jsonl"
+  : > "$J"
+  say "--- bench_chamfer_gpu"
+  "$BIN/bench_chamfer_gpu" --pairs 4096 --points 2048 --mmd 1000 --reps 5 >> "$J" 2>> "$LOG" || STATUS=1
+  tail -1 "$J" | tee -a "$LOG"
+  say "--- torch baseline"
+  PYTHONUNBUFFERED=1 python3 scripts/torch_chamfer_baseline.py --pairs 4096 --points 2048 >> "$J" 2>> "$LOG" || STATUS=1
+  tail -1 "$J" | tee -a "$LOG"
+  python3 - "$J" >> "$FIG_LINES" <<'PY'
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip().startswith("{")]
+ours = next((r for r in rows if r.get("bench") == "chamfer_gpu"), {})
+torch = next((r for r in rows if r.get("bench") == "torch_chamfer"), {})
+fig = {k: ours.get(k) for k in ("device", "chamfer_pairs_per_s", "chamfer_fraction_of_fp32_peak", "fp32_peak_tflops",
+                                "chamfer_max_rel_diff_vs_cpu_twin", "mmd_s", "mmd_sets")}
+fig["torch_cdist_pairs_per_s"] = torch.get("torch_pairs_per_s")
+fig["torch_cdist_exact_pairs_per_s"] = (torch.get("exact") or {}).get("pairs_per_s")
+if ours.get("chamfer_pairs_per_s") and torch.get("torch_pairs_per_s"):
+    fig["chamfer_ratio_to_torch_cdist"] = ours["chamfer_pairs_per_s"] / torch["torch_pairs_per_s"]
+print(json.dumps(fig))
+PY
+}
+
+# End to end: `cadmate eval` on a synthetic set, CPU (16 cores) and GPU, same numbers.
+stage_eval() {
+  local W
+  W=$(mktemp -d)
+  run synth "$BIN/cadmate" synth --out "$W/ds" --count 200 --seed 5 || return
+  # GT poses with noise, one line per assembly (what `eval --poses` reads).
+  python3 - "$W/ds" > "$W/poses.jsonl" <<'PY'
+import json, os, random, sys
+random.seed(3)
+root = sys.argv[1]
+for d in sorted(os.listdir(root)):
+    p = os.path.join(root, d, "assembly.json")
+    if not os.path.isfile(p):
+        continue
+    a = json.load(open(p))
+    parts = a.get("parts", {})
+    items = parts.items() if isinstance(parts, dict) else [(q.get("id"), q) for q in parts]
+    poses = {}
+    for pid, q in items:
+        f = q.get("final_pose") or q.get("pose") or [0, 0, 0, 0, 0, 0]
+        poses[pid] = [v + random.uniform(-0.05, 0.05) for v in f]
+    print(json.dumps({"assembly": a.get("id", d), "poses": poses}))
+PY
+  for dev in cpu cuda; do
+    local t0
+    t0=$(date +%s%N)
+    run "eval_$dev" "$BIN/cadmate" eval --dataset "$W/ds" --poses "$W/poses.jsonl" --device "$dev" --out "$W/eval_$dev.json"
+    echo "{\"eval_${dev}_ms\": $(( ($(date +%s%N) - t0) / 1000000 ))}" >> "$FIG_LINES"
+  done
+  python3 - "$W/eval_cpu.json" "$W/eval_cuda.json" >> "$FIG_LINES" <<'PY'
+import json, sys
+c, g = (json.load(open(p)) for p in sys.argv[1:3])
+def rel(a, b):
+    return 0.0 if a == b else abs(a - b) / max(abs(a), abs(b))
+worst = 0.0
+for rc, rg in zip(c["assemblies"], g["assemblies"]):
+    assert rc["id"] == rg["id"]
+    vals = [(rc["cd"], rg["cd"]), (rc["mmd_cd"], rg["mmd_cd"])] + [(rc["part_cd"][k], rg["part_cd"][k]) for k in rc["part_cd"]]
+    worst = max([worst] + [rel(a, b) for a, b in vals])
+print(json.dumps({"eval_rows": len(c["assemblies"]), "eval_devices": [c.get("device"), g.get("device")],
+                  "eval_max_rel_diff_cpu_cuda": worst,
+                  "eval_pa_equal": all(a["pa"] == b["pa"] for a, b in zip(c["assemblies"], g["assemblies"]))}))
+PY
+  rm -rf "$W"
+}
+
+# GPU vs CPU sweeps on random rollouts (flags, contacts, depth bits), CPU dense vs default
+# too (issue 3's parity), over small synthetic assemblies and the real set when carried.
+stage_sweep() {
+  local J="$OUT/sweep.jsonl" real=()
+  : > "$J"
+  if [ -n "${CADMATE_REAL_DATA:-}" ]; then
+    real=("$CADMATE_REAL_DATA" "${SWEEP_REAL_PER:-2}")
+    run gpu_sweep_real "$BIN/cadmate_tests" --gtest_filter='GpuSweep.MatchesCpuSweepOnRealAssemblies'
+  fi
+  say "--- sweep_gpu_check ${SWEEP_COUNT:-250} x ${SWEEP_PER:-8} ${real[*]}"
+  CADMATE_CHECK_PARTS=2-6 CADMATE_CHECK_SEGMENTS=8 CADMATE_CHECK_DENSE=${SWEEP_DENSE:-1} \
+    timeout "${SWEEP_TIMEOUT:-240}" "$BIN/sweep_gpu_check" "${SWEEP_SEED:-31}" "${SWEEP_COUNT:-250}" "${SWEEP_PER:-8}" \
+    "${real[@]}" >> "$J" 2>> "$LOG"
+  local rc=$?
+  say "--- sweep_gpu_check: exit $rc"
+  [ $rc -eq 0 ] || STATUS=1
+  cat "$J" | tee -a "$LOG"
+  python3 - "$J" >> "$FIG_LINES" <<'PY'
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip().startswith("{")]
+print(json.dumps({"sweep_" + r["source"]: r for r in rows}))
+PY
+}
+
+# End to end `cadmate reward` of 10-part synthetic assemblies (~2k triangles a part), GT
+# rollouts with noise: the GPU on the whole set, the CPU (all cores) on a subset.
+stage_reward() {
+  local W n=${REWARD_ASSEMBLIES:-32} c=${REWARD_CPU_ASSEMBLIES:-4}
+  W=$(mktemp -d)
+  run reward_synth "$BIN/cadmate" synth --out "$W/ds" --count "$n" --seed 9 --parts 10-10 --part-triangles 2000 || return
+  python3 - "$W/ds" "$c" <<'PY'
+import json, os, sys
+root, c = sys.argv[1], int(sys.argv[2])
+ids = sorted(d for d in os.listdir(root) if os.path.isfile(os.path.join(root, d, "assembly.json")))
+open(os.path.join(root, "..", "cpu_ids.txt"), "w").write("\n".join(ids[:c]))
+PY
+  "$BIN/rollouts_around_gt" "$W/ds" 8 > "$W/rollouts.jsonl" 2>> "$LOG" || { STATUS=1; return; }
+  grep -F -f "$W/cpu_ids.txt" "$W/rollouts.jsonl" > "$W/rollouts_cpu.jsonl"
+  for dev in cuda cpu; do
+    local R="$W/rollouts.jsonl"
+    [ $dev = cpu ] && R="$W/rollouts_cpu.jsonl"
+    local t0=$(date +%s%N)
+    timeout "${REWARD_TIMEOUT:-200}" "$BIN/cadmate" reward --dataset "$W/ds" --rollouts "$R" --collisions on --device $dev \
+      --out "$W/rewards_$dev.jsonl" 2>> "$LOG"
+    local rc=$?
+    echo "{\"reward_${dev}_exit\": $rc, \"reward_${dev}_ms\": $(( ($(date +%s%N) - t0) / 1000000 )), \"reward_${dev}_rollouts\": $(wc -l < "$R")}" >> "$FIG_LINES"
+    [ $rc -eq 0 ] || STATUS=1
+  done
+  python3 - "$W/rewards_cuda.jsonl" "$W/rewards_cpu.jsonl" >> "$FIG_LINES" <<'PY'
+import json, sys
+g = {(r.get("assembly"), r.get("rollout")): r for r in map(json.loads, open(sys.argv[1]))}
+worst, diff, n = 0.0, 0, 0
+for r in map(json.loads, open(sys.argv[2])):
+    q = g.get((r.get("assembly"), r.get("rollout")))
+    if q is None: continue
+    n += 1
+    worst = max(worst, abs(r.get("reward", 0) - q.get("reward", 0)))
+    diff += json.dumps(r.get("parts"), sort_keys=True) != json.dumps(q.get("parts"), sort_keys=True)
+print(json.dumps({"reward_compared": n, "reward_max_abs_diff": worst, "reward_part_records_differing": diff}))
+PY
+  rm -rf "$W"
+}
+
+stages=("$@")
+[ ${#stages[@]} -eq 0 ] && stages=(all)
+[ "${stages[0]}" = all ] && stages=(env tests sanitize bench eval sweep reward)
+for s in "${stages[@]}"; do
+  if ! declare -F "stage_$s" >/dev/null; then echo "device-check: unknown stage '$s'" >&2; exit 2; fi
+done
+for s in "${stages[@]}"; do say "=== stage $s"; "stage_$s"; done
+
+python3 - "$FIG_LINES" > "$OUT/figures.json" <<'PY'
+import json, sys
+fig = {}
+for line in open(sys.argv[1]):
+    line = line.strip()
+    if line.startswith("{"):
+        try:
+            fig.update(json.loads(line))
+        except ValueError:
+            pass
+print(json.dumps(fig, indent=1))
+PY
+cat "$OUT/figures.json"
+rm -rf "$D" "$FIG_LINES"
+exit $STATUS
