@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "cli_runner.hpp"
 #include "data/dataset_io.hpp"
 #include "data/embedded_default.hpp"
 
@@ -24,24 +25,8 @@ using nlohmann::json;
 
 namespace {
 
-struct CliRun {
-    int status = -1;
-    std::string out;
-};
-
-CliRun run_cli(const std::string& args) {
-    const std::string cmd = std::string(CADMATE_CLI_PATH) + " " + args + " 2>" +
-                            (fs::temp_directory_path() / ("cadmate-eval-cli-" + std::to_string(::getpid()) + ".err")).string();
-    CliRun r;
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) return r;
-    std::array<char, 65536> buf;
-    size_t n;
-    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-    const int st = pclose(p);
-    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    return r;
-}
+using cadmate::test::CliRun;
+CliRun run_cli(const std::string& args) { return cadmate::test::run_cli(args, "cadmate-eval-cli"); }
 
 fs::path temp_dir(const std::string& name) {
     const fs::path d = fs::temp_directory_path() / ("cadmate-eval-" + name + "-" + std::to_string(::getpid()));

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "cli_runner.hpp"
 #include "model/checkpoint/read_text.hpp"
 #include "model/tokenizer/byte_level.hpp"
 #include "model_test_util.hpp"
@@ -20,24 +21,8 @@ using nlohmann::json;
 
 namespace {
 
-struct CliResult {
-    int status = -1;
-    std::string out;
-};
-
-CliResult run_cli(const std::string& args) {
-    const std::string cmd = std::string(CADMATE_CLI_PATH) + " " + args + " 2>>" +
-                            (fs::temp_directory_path() / "cadmate-model-cli-test.err").string();
-    CliResult r;
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) return r;
-    std::array<char, 65536> buf;
-    size_t n;
-    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-    const int st = pclose(p);
-    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    return r;
-}
+using CliResult = cadmate::test::CliRun;
+CliResult run_cli(const std::string& args) { return cadmate::test::run_cli(args, "cadmate-model-cli"); }
 
 // Bytes are ids 0..255 (no merges); the three ChatML specials are 256..258.
 std::string toy_tokenizer(const fs::path& dir) {

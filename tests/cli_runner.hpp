@@ -1,0 +1,35 @@
+// Runs the built `cadmate` binary (CADMATE_CLI_PATH) with stdout captured, for the CLI tests;
+// stderr goes to a per-process file in the temp directory (named by `log`), for diagnostics.
+#pragma once
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+namespace cadmate::test {
+
+struct CliRun {
+    int status = -1;  // exit status; -1 when it did not exit normally
+    std::string out;  // stdout
+};
+
+inline CliRun run_cli(const std::string& args, const std::string& log = "cadmate-cli-test") {
+    const std::filesystem::path err =
+        std::filesystem::temp_directory_path() / (log + "-" + std::to_string(::getpid()) + ".err");
+    const std::string cmd = std::string(CADMATE_CLI_PATH) + " " + args + " 2>>" + err.string();
+    CliRun r;
+    FILE* p = popen(cmd.c_str(), "r");
+    if (!p) return r;
+    std::array<char, 65536> buf;
+    size_t n;
+    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+    const int st = pclose(p);
+    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return r;
+}
+
+}  // namespace cadmate::test
