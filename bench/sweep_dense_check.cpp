@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "check_inputs.hpp"
 #include "data/dataset_io.hpp"
 #include "core/rng.hpp"
 #include "execute/execute.hpp"
@@ -94,15 +95,12 @@ int main(int argc, char** argv) {
     const uint64_t seed = std::strtoull(argv[1], nullptr, 10);
     Dataset synth;
     SynthOptions so;
-    so.seed = seed;
-    so.count = size_t(std::atoi(argv[2]));
-    if (const char* parts = std::getenv("CADMATE_CHECK_PARTS")) {
-        if (std::sscanf(parts, "%d-%d", &so.min_parts, &so.max_parts) != 2) {
-            std::fprintf(stderr, "CADMATE_CHECK_PARTS must be MIN-MAX, got '%s'\n", parts);
-            return 2;
-        }
+    try {
+        so = check::synth_options_from_env(seed, std::atoi(argv[2]));
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s\n", e.what());
+        return 2;
     }
-    if (const char* seg = std::getenv("CADMATE_CHECK_SEGMENTS")) so.segments = std::atoi(seg);
     synth.assemblies = synth_dataset(so);
     synth.reindex();
     Counts cs;
@@ -110,11 +108,8 @@ int main(int argc, char** argv) {
     run(synth, size_t(std::atoi(argv[3])), seed, cs, "synthetic");
     print("synthetic", cs, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     if (argc >= 6) {
-        Dataset real = load_dataset(argv[4]);
-        std::vector<Assembly> kept;
-        for (auto& a : real.assemblies)
-            if (a.has_order) kept.push_back(std::move(a));
-        real.assemblies = std::move(kept);
+        Dataset real;
+        real.assemblies = check::assemblies_with_order(argv[4]);
         real.reindex();
         Counts cr;
         t0 = std::chrono::steady_clock::now();

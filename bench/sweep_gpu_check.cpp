@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "check_inputs.hpp"
 #include "data/dataset_io.hpp"
 #include "sweep/flat_moves.hpp"
 #include "synth/random_rollout.hpp"
@@ -114,19 +115,16 @@ int main(int argc, char** argv) {
     }
     const uint64_t seed = std::strtoull(argv[1], nullptr, 10);
     SynthOptions so;
-    so.seed = seed;
-    so.count = std::atoi(argv[2]);
-    if (const char* parts = std::getenv("CADMATE_CHECK_PARTS"))
-        if (std::sscanf(parts, "%d-%d", &so.min_parts, &so.max_parts) != 2) return 2;
-    if (const char* seg = std::getenv("CADMATE_CHECK_SEGMENTS")) so.segments = std::atoi(seg);
+    try {
+        so = check::synth_options_from_env(seed, std::atoi(argv[2]));
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s\n", e.what());
+        return 2;
+    }
     const bool dense = std::getenv("CADMATE_CHECK_DENSE") && std::string(std::getenv("CADMATE_CHECK_DENSE")) == "1";
     int rc = run(synth_dataset(so), size_t(std::atoi(argv[3])), seed, "synthetic", dense);
     if (argc >= 6) {
-        Dataset real = load_dataset(argv[4]);
-        std::vector<Assembly> kept;
-        for (auto& a : real.assemblies)
-            if (a.has_order) kept.push_back(std::move(a));
-        rc |= run(std::move(kept), size_t(std::atoi(argv[5])), seed, "real", dense);
+        rc |= run(check::assemblies_with_order(argv[4]), size_t(std::atoi(argv[5])), seed, "real", dense);
     }
     return rc;
 }

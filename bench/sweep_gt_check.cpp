@@ -13,6 +13,7 @@
 #include <mutex>
 #include <string>
 
+#include "check_inputs.hpp"
 #include "data/dataset_io.hpp"
 #include "data/embedded_default.hpp"
 #include "execute/execute.hpp"
@@ -54,9 +55,7 @@ int main(int argc, char** argv) {
         const int first = argc >= 5 ? std::atoi(argv[4]) : 0;
         for (int i = std::max(0, first); i < so.count; ++i) assemblies.push_back(synth_assembly(so, i));
     } else {
-        Dataset d = load_dataset(argv[2]);
-        for (auto& a : d.assemblies)
-            if (a.has_order) assemblies.push_back(std::move(a));
+        assemblies = check::assemblies_with_order(argv[2]);
     }
     const double eps = 0.01;
     SweepOptions opt;

@@ -18,6 +18,7 @@
 
 #include "data/dataset_io.hpp"
 #include "mesh_builders.hpp"
+#include "test_assemblies.hpp"
 #include "render/assembly_scene.hpp"
 #include "render/camera.hpp"
 #include "render/contact_highlight.hpp"
@@ -604,28 +605,7 @@ fs::path temp_dir(const std::string& name) {
     return d;
 }
 
-// Base slab Part_0 and a peg Part_1 that comes down onto it (GT: it rests on the top face).
-Assembly peg_on_slab() {
-    Assembly a;
-    a.id = "peg-on-slab";
-    a.base = "Part_0";
-    Part base, peg;
-    base.id = "Part_0";
-    base.mesh_path = "parts/Part_0.obj";
-    base.mesh = std::make_shared<Mesh>(test_meshes::box(6, 6, 1));
-    base.has_trajectory = true;
-    peg.id = "Part_1";
-    peg.mesh_path = "parts/Part_1.obj";
-    peg.mesh = std::make_shared<Mesh>(test_meshes::box(1, 1, 3));
-    peg.initial_pose = {0, 0, 6, 0, 0, 0};
-    peg.trajectory = {{0, 0, -4, 0, 0, 0}};
-    peg.final_pose = {0, 0, 2, 0, 0, 0};
-    peg.has_trajectory = true;
-    a.parts = {base, peg};
-    a.has_order = true;
-    a.order = {"Part_1"};
-    return a;
-}
+using test_assemblies::peg_on_slab;
 
 }  // namespace
 

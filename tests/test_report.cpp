@@ -15,6 +15,7 @@
 #include "data/dataset_io.hpp"
 #include "data/embedded_default.hpp"
 #include "mesh_builders.hpp"
+#include "test_assemblies.hpp"
 #include "render/png_io.hpp"
 #include "report/html_report.hpp"
 #include "report/report_rows.hpp"
@@ -192,24 +193,7 @@ TEST(ReportCli, CollidedRolloutGetsItsContactImage) {
     fs::remove_all(dir);
     fs::create_directories(dir);
     // A peg that should come down onto a slab; one rollout stops on it, one goes 1 unit into it.
-    Assembly a;
-    a.id = "peg";
-    a.base = "Part_0";
-    Part base, peg;
-    base.id = "Part_0";
-    base.mesh_path = "parts/Part_0.obj";
-    base.mesh = std::make_shared<Mesh>(test_meshes::box(6, 6, 1));
-    base.has_trajectory = true;
-    peg.id = "Part_1";
-    peg.mesh_path = "parts/Part_1.obj";
-    peg.mesh = std::make_shared<Mesh>(test_meshes::box(1, 1, 3));
-    peg.initial_pose = {0, 0, 6, 0, 0, 0};
-    peg.trajectory = {{0, 0, -4, 0, 0, 0}};
-    peg.final_pose = {0, 0, 2, 0, 0, 0};
-    peg.has_trajectory = true;
-    a.parts = {base, peg};
-    a.has_order = true;
-    a.order = {"Part_1"};
+    const Assembly a = test_assemblies::peg_on_slab("peg");
     write_dataset((dir / "ds").string(), {a});
     auto text = [](const char* dz) {
         return std::string("<trajectory>Select <|Part_1|> to assemble, <|begin_of_action|>[0, 0, ") + dz +
