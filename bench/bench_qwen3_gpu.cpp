@@ -5,7 +5,10 @@
 //   - batch 1: a prompt of --prompt tokens, then --new greedy decode steps (tokens/s);
 //   - batch --prompts x --samples: every prompt prefilled once and forked into the samples
 //     (shared KV pages), then --new greedy decode steps over all sequences at once.
-// Greedy picks are made on the device (no logits copy). JSON on stdout, a summary on stderr.
+// Greedy picks are made on the device (no logits copy). Batch 1 runs twice in the same
+// process: the decode path (lm_gemv + split attention + CUDA graphs) and the plain one
+// (cuBLAS, unsplit attention, launches one by one), then a profiled pass of each batch size
+// splits GPU time into GEMMs, attention and the rest. JSON on stdout, a summary on stderr.
 // Usage: bench_qwen3_gpu [--shape 8b|tiny] [--prompt 128] [--new 128] [--prompts 64] [--samples 8]
 #include <chrono>
 #include <cstdio>
@@ -115,8 +118,34 @@ int main(int argc, char** argv) {
     double t0 = now_s();
     for (int i = 0; i < fresh; ++i) pick({{s1, tok[0]}}, {0}, &tok);
     const double b1_s = now_s() - t0;
+    // The same steps on the plain path, same sequence continued (context grows by `fresh`:
+    // the attention share is small at these lengths), then a profiled pass.
+    lm->set_decode_path(0, false);
+    for (int w = 0; w < 3; ++w) pick({{s1, tok[0]}}, {0}, &tok);
+    cudaDeviceSynchronize();
+    t0 = now_s();
+    for (int i = 0; i < fresh; ++i) pick({{s1, tok[0]}}, {0}, &tok);
+    const double plain_s = now_s() - t0;
+    lm->set_decode_path(gpu::kLmGemvMaxRows, true);
+    auto profiled = [&](const std::vector<int>& seqs_, std::vector<int>& next_, int steps) {
+        lm->set_profiling(true);
+        std::vector<int> rows_(seqs_.size());
+        for (std::size_t i = 0; i < rows_.size(); ++i) rows_[i] = static_cast<int>(i);
+        for (int k = 0; k < steps; ++k) {
+            std::vector<model::LmStep> st;
+            for (std::size_t i = 0; i < seqs_.size(); ++i) st.push_back({seqs_[i], next_[i]});
+            pick(st, rows_, &next_);
+        }
+        lm->set_profiling(false);
+        gpu::Qwen3Gpu::Profile p = lm->profile();
+        const double n = std::max(1, p.chunks);
+        p.gemm_ms /= n, p.attention_ms /= n, p.other_ms /= n;
+        return p;
+    };
+    std::vector<int> one = {s1}, one_next = {tok[0]};
+    const gpu::Qwen3Gpu::Profile p1 = profiled(one, one_next, 16);
     lm->release(s1);
-    const double b1_tps = fresh / b1_s, roofline_tps = bw / wbytes;
+    const double b1_tps = fresh / b1_s, roofline_tps = bw / wbytes, plain_tps = fresh / plain_s;
 
     // Batch prompts x samples with shared prefixes.
     t0 = now_s();
@@ -151,7 +180,13 @@ int main(int argc, char** argv) {
     const double decode_s = now_s() - t0;
     const double batch_tps = double(B) * fresh / decode_s;
     const double batch_e2e_tps = double(B) * fresh / (decode_s + prefill_s);
+    const gpu::Qwen3Gpu::Profile pb = profiled(seqs, next, 4);
 
+    std::fprintf(stderr,
+                 "bench_qwen3_gpu: batch 1 plain path (cuBLAS, unsplit attention, no graphs): %.1f tokens/s\n"
+                 "bench_qwen3_gpu: profiled step (plain launches), batch 1: GEMM %.3f ms, attention %.3f ms, other %.3f ms; "
+                 "batch %d: GEMM %.3f ms, attention %.3f ms, other %.3f ms\n",
+                 plain_tps, p1.gemm_ms, p1.attention_ms, p1.other_ms, B, pb.gemm_ms, pb.attention_ms, pb.other_ms);
     std::fprintf(stderr,
                  "bench_qwen3_gpu: batch 1: %.1f tokens/s = %.1f%% of the %.1f tokens/s roofline\n"
                  "bench_qwen3_gpu: batch %d x %d: prefill %.3f s, decode %.3f s for %d steps: %.0f tokens/s decode, %.0f end to end\n",
@@ -160,9 +195,12 @@ int main(int argc, char** argv) {
     std::printf("{\"shape\": \"%s\", \"device\": \"%s\", \"weight_bytes\": %.0f, \"copy_bandwidth_Bps\": %.4g, \"init_s\": %.3f, "
                 "\"prompt\": %d, \"new\": %d, \"batch1_tokens_per_s\": %.3f, \"roofline_tokens_per_s\": %.3f, "
                 "\"batch1_roofline_fraction\": %.4f, \"prompts\": %d, \"samples\": %d, \"batch_prefill_s\": %.4f, "
-                "\"batch_decode_s\": %.4f, \"batch_decode_tokens_per_s\": %.2f, \"batch_end_to_end_tokens_per_s\": %.2f}\n",
+                "\"batch_decode_s\": %.4f, \"batch_decode_tokens_per_s\": %.2f, \"batch_end_to_end_tokens_per_s\": %.2f, "
+                "\"batch1_plain_tokens_per_s\": %.3f, \"profile_batch1_ms\": {\"gemm\": %.4f, \"attention\": %.4f, \"other\": %.4f}, "
+                "\"profile_batch_ms\": {\"gemm\": %.4f, \"attention\": %.4f, \"other\": %.4f}}\n",
                 shape.c_str(), gpu::cuda_device_props(0).name.c_str(), wbytes, bw, init_s, prompt, fresh, b1_tps, roofline_tps,
-                b1_tps / roofline_tps, prompts, samples, prefill_s, decode_s, batch_tps, batch_e2e_tps);
+                b1_tps / roofline_tps, prompts, samples, prefill_s, decode_s, batch_tps, batch_e2e_tps, plain_tps, p1.gemm_ms,
+                p1.attention_ms, p1.other_ms, pb.gemm_ms, pb.attention_ms, pb.other_ms);
 #endif
     return 0;
 }

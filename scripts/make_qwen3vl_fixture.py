@@ -10,7 +10,8 @@ eager attention, on the CPU, and writes tests/fixtures/qwen3vl-tiny/:
 
   config.json, model.safetensors      save_pretrained
   preprocessor_config.json            the image processor (min/max pixels 32^2 / 128^2)
-  image0.png (64x64), image1.png (64 high x 96 wide), image2.png (50 x 70: resized)
+  image0.png (64x64), image1.png (64 high x 96 wide), image2.png (50 x 70: resized), and
+  the same pixels as raw RGB8 (imageN.rgb)
   golden.json:
     smart_resize: [{h, w, min_pixels, max_pixels, out: [h, w]}]  (HF's smart_resize, factor 32)
     images: [{file, grid_thw, pixel_values [patches][3*2*16*16],
@@ -85,6 +86,7 @@ def make_images(out):
         img = np.clip(base + rng.normal(0, 30, base.shape), 0, 255).astype(np.uint8)
         name = f"image{i}.png"
         Image.fromarray(img, "RGB").save(os.path.join(out, name))
+        img.tofile(os.path.join(out, f"image{i}.rgb"))  # raw RGB8: the model tests need no PNG decoder
         files.append(name)
     return files
 

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -58,6 +59,25 @@ std::vector<float> download_f32(const DeviceBuffer& b, std::size_t n) {
     std::vector<float> v(n);
     b.download(v.data(), n * 4);
     return v;
+}
+
+// fp32 -> the nearest bf16 (ties to even), widened back: what lm_convert_from_f32 stores.
+float bf16_round(float x) {
+    std::uint32_t u;
+    std::memcpy(&u, &x, 4);
+    u += 0x7fffu + ((u >> 16) & 1u);
+    u &= 0xffff0000u;
+    std::memcpy(&x, &u, 4);
+    return x;
+}
+
+// Host values on the device as type t (bf16 through the engine's own conversion kernel).
+DeviceBuffer upload_typed(const std::vector<float>& v, LmType t) {
+    DeviceBuffer f = DeviceBuffer::from(v);
+    if (t == LmType::f32) return f;
+    DeviceBuffer out(std::max<std::size_t>(v.size() * 2, 16));
+    gpu::lm_convert_from_f32(f.as<float>(), out.data(), t, v.size(), nullptr);
+    return out;
 }
 }  // namespace
 #endif
@@ -120,44 +140,112 @@ TEST(Qwen3GpuKernels, QkNormRopeMatchesCpuAndWritesTheCache) {
 TEST(Qwen3GpuKernels, PagedAttentionMatchesBruteForce) {
     REQUIRE_GPU();
 #if CADMATE_HAVE_CUDA
-    for (const auto& [NH, NKV, D] : {std::tuple{8, 2, 128}, std::tuple{4, 4, 16}, std::tuple{16, 1, 64}}) {
-        const int page = 4, pages_n = 12, slots = page * pages_n, KD = NKV * D;
-        const auto kc = randn(slots * KD, 6), vc = randn(slots * KD, 7);
-        // Two sequences with scattered pages; rows: seq 0 at lengths 1 and 9, seq 1 at 13.
-        const std::vector<int> pages = {5, 2, 9, 0, 11, 3, 7, 1};  // seq 0: 5 2 9 | seq 1: 0 11 3 7 1
-        const std::vector<int> off = {0, 0, 3}, len = {1, 9, 13};
-        const int R = 3;
-        const auto q = randn(R * NH * D, 8);
-        DeviceBuffer dq = DeviceBuffer::from(q), dk = DeviceBuffer::from(kc), dv = DeviceBuffer::from(vc),
-                     dp = DeviceBuffer::from(pages), doff = DeviceBuffer::from(off), dlen = DeviceBuffer::from(len),
-                     dout(R * NH * D * 4);
-        gpu::lm_attention(dq.as<float>(), dk.data(), dv.data(), LmType::f32, dp.as<int>(), doff.as<int>(), dlen.as<int>(),
-                          page, R, NH, NKV, D, dout.data(), nullptr);
-        const auto out = download_f32(dout, R * NH * D);
-        for (int r = 0; r < R; ++r)
-            for (int h = 0; h < NH; ++h) {
-                const int kvh = h / (NH / NKV);
-                std::vector<double> s(len[r]);
-                double mx = -1e300;
-                for (int p = 0; p < len[r]; ++p) {
-                    const int sl = pages[off[r] + p / page] * page + p % page;
-                    double dot = 0;
-                    for (int i = 0; i < D; ++i) dot += double(q[(r * NH + h) * D + i]) * kc[sl * KD + kvh * D + i];
-                    s[p] = dot / std::sqrt(double(D));
-                    mx = std::max(mx, s[p]);
-                }
-                double sum = 0;
-                for (auto& x : s) sum += (x = std::exp(x - mx));
-                for (int i = 0; i < D; ++i) {
-                    double o = 0;
-                    for (int p = 0; p < len[r]; ++p) {
-                        const int sl = pages[off[r] + p / page] * page + p % page;
-                        o += s[p] / sum * vc[sl * KD + kvh * D + i];
+    // Every shape in fp32 and bf16 (vector loads of 4..16 bytes a lane), unsplit and cut into
+    // position chunks (some past a row's length, whose blocks must contribute nothing).
+    for (const LmType t : {LmType::f32, LmType::bf16})
+        for (const auto& [NH, NKV, D] : {std::tuple{8, 2, 128}, std::tuple{4, 4, 16}, std::tuple{16, 1, 64}})
+            for (const auto& [splits, split_len] : {std::pair{1, 0}, std::pair{4, 4}, std::pair{2, 8}, std::pair{8, 2}}) {
+                const int page = 4, pages_n = 12, slots = page * pages_n, KD = NKV * D;
+                auto kc = randn(slots * KD, 6), vc = randn(slots * KD, 7);
+                if (t == LmType::bf16)
+                    for (auto* v : {&kc, &vc})
+                        for (float& x : *v) x = bf16_round(x);
+                // Two sequences with scattered pages; rows: seq 0 at lengths 1 and 9, seq 1 at 13.
+                const std::vector<int> pages = {5, 2, 9, 0, 11, 3, 7, 1};  // seq 0: 5 2 9 | seq 1: 0 11 3 7 1
+                const std::vector<int> off = {0, 0, 3}, len = {1, 9, 13};
+                const int R = 3;
+                const auto q = randn(R * NH * D, 8);
+                DeviceBuffer dq = DeviceBuffer::from(q), dk = upload_typed(kc, t), dv = upload_typed(vc, t),
+                             dp = DeviceBuffer::from(pages), doff = DeviceBuffer::from(off), dlen = DeviceBuffer::from(len),
+                             dout(R * NH * D * 4), dwork(gpu::lm_attention_work_floats(R, NH, D, splits) * 4);
+                gpu::LmAttentionSplit sp;
+                if (splits > 1) sp = {splits, split_len, dwork.as<float>()};
+                gpu::lm_attention(dq.as<float>(), dk.data(), dv.data(), t, dp.as<int>(), doff.as<int>(), dlen.as<int>(),
+                                  page, R, NH, NKV, D, dout.data(), nullptr, sp);
+                std::vector<float> out(R * NH * D);
+                if (t == LmType::f32) {
+                    out = download_f32(dout, out.size());
+                } else {
+                    std::vector<std::uint16_t> raw(out.size());
+                    dout.download(raw.data(), raw.size() * 2);
+                    for (std::size_t i = 0; i < raw.size(); ++i) {
+                        const std::uint32_t u = std::uint32_t(raw[i]) << 16;
+                        std::memcpy(&out[i], &u, 4);
                     }
-                    EXPECT_NEAR(out[(r * NH + h) * D + i], o, 2e-5) << NH << "/" << NKV << "/" << D << " r" << r;
                 }
+                const double tol = t == LmType::f32 ? 2e-5 : 1e-2;  // bf16 output: 8 mantissa bits
+                for (int r = 0; r < R; ++r)
+                    for (int h = 0; h < NH; ++h) {
+                        const int kvh = h / (NH / NKV);
+                        std::vector<double> s(len[r]);
+                        double mx = -1e300;
+                        for (int p = 0; p < len[r]; ++p) {
+                            const int sl = pages[off[r] + p / page] * page + p % page;
+                            double dot = 0;
+                            for (int i = 0; i < D; ++i) dot += double(q[(r * NH + h) * D + i]) * kc[sl * KD + kvh * D + i];
+                            s[p] = dot / std::sqrt(double(D));
+                            mx = std::max(mx, s[p]);
+                        }
+                        double sum = 0;
+                        for (auto& x : s) sum += (x = std::exp(x - mx));
+                        for (int i = 0; i < D; ++i) {
+                            double o = 0;
+                            for (int p = 0; p < len[r]; ++p) {
+                                const int sl = pages[off[r] + p / page] * page + p % page;
+                                o += s[p] / sum * vc[sl * KD + kvh * D + i];
+                            }
+                            ASSERT_NEAR(out[(r * NH + h) * D + i], o, tol * std::max(1.0, std::abs(o)))
+                                << NH << "/" << NKV << "/" << D << " r" << r << " splits " << splits << " bf16 "
+                                << (t == LmType::bf16);
+                        }
+                    }
             }
-    }
+    // The split policy: few rows on many SMs split into power-of-two chunk counts; a full GPU
+    // or a short context does not; a small workspace doubles the chunk length instead.
+    float dummy = 0;
+    const std::size_t big = std::size_t(1) << 30;
+    const auto a = gpu::lm_attention_split(1, 8, 256, 132, &dummy, big, 32, 128);
+    EXPECT_EQ(a.splits, 4);
+    EXPECT_EQ(a.split_len, 64);
+    EXPECT_EQ(gpu::lm_attention_split(1, 8, 257, 132, &dummy, big, 32, 128).splits, 8);
+    EXPECT_EQ(gpu::lm_attention_split(64, 8, 4096, 132, &dummy, big, 32, 128).splits, 1);
+    EXPECT_EQ(gpu::lm_attention_split(1, 8, 64, 132, &dummy, big, 32, 128).splits, 1);
+    const auto c = gpu::lm_attention_split(1, 8, 4096, 132, &dummy, gpu::lm_attention_work_floats(1, 32, 128, 16), 32, 128);
+    EXPECT_EQ(c.splits, 16);
+    EXPECT_EQ(c.split_len, 256);
+#endif
+}
+
+TEST(Qwen3GpuKernels, GemvMatchesCpuLinear) {
+    REQUIRE_GPU();
+#if CADMATE_HAVE_CUDA
+    // Vector path (rows of a multiple of 16 bytes) and scalar path (in = 100 in bf16), beta 0
+    // and 1 (the residual add), every row count the decode path uses.
+    for (const LmType t : {LmType::f32, LmType::bf16})
+        for (const auto& [out, in] : {std::pair{37, 64}, std::pair{1000, 4096}, std::pair{5, 100}, std::pair{300, 12288}})
+            for (const int rows : {1, 2, 3, 5, 8})
+                for (const float beta : {0.0f, 1.0f}) {
+                    auto w = randn(std::size_t(out) * in, 11, 0.05f), x = randn(std::size_t(rows) * in, 12);
+                    const auto y0 = randn(std::size_t(rows) * out, 13);
+                    if (t == LmType::bf16)
+                        for (auto* v : {&w, &x})
+                            for (float& e : *v) e = bf16_round(e);
+                    std::vector<float> want(std::size_t(rows) * out);
+                    model::cpu::linear(x.data(), rows, in, w.data(), out, nullptr, want.data());
+                    DeviceBuffer dw = upload_typed(w, t), dx = upload_typed(x, t), dy = DeviceBuffer::from(y0);
+                    gpu::lm_gemv(dw.data(), dx.data(), t, rows, out, in, beta, dy.as<float>(), nullptr);
+                    const auto got = download_f32(dy, want.size());
+                    for (int r = 0; r < rows; ++r)
+                        for (int o = 0; o < out; ++o) {
+                            const std::size_t k = std::size_t(r) * out + o;
+                            double mag = 0;  // the rounding scale: sum |w x|
+                            for (int i = 0; i < in; ++i) mag += std::abs(double(w[std::size_t(o) * in + i]) * x[std::size_t(r) * in + i]);
+                            const double expect = want[k] + beta * y0[k];
+                            ASSERT_NEAR(got[k], expect, 1e-5 * (mag + std::abs(y0[k])) + 1e-6)
+                                << "bf16 " << (t == LmType::bf16) << " " << out << "x" << in << " rows " << rows << " beta " << beta;
+                        }
+                }
+    EXPECT_THROW(gpu::lm_gemv(nullptr, nullptr, LmType::f32, 9, 4, 4, 0.0f, nullptr, nullptr), std::runtime_error);
 #endif
 }
 
@@ -444,5 +532,56 @@ TEST(Qwen3Gpu, Bf16StaysNearFp32) {
     // bf16 keeps 8 mantissa bits: relative error a few 1e-3 per operation.
     EXPECT_LT(max_abs_diff(la, lb), 0.05 * scale + 1e-3);
     EXPECT_GT(max_abs_diff(la, lb), 0.0);  // it did run in bf16
+#endif
+}
+
+TEST(Qwen3Gpu, GraphsAndGemvGiveTheCublasLogits) {
+    REQUIRE_GPU();
+#if CADMATE_HAVE_CUDA
+    // The decode path (lm_gemv, split attention past 64 positions, replayed graphs) against the
+    // plain path (cuBLAS, one block per row and kv head, launches one by one) on the same
+    // steps: a 70-token prompt, three forks, 64 batched decode steps of three rows (so the
+    // graphs are captured, replayed, and re-captured when the attention split doubles).
+    const std::string dir = model_test::source_path("tests/fixtures/qwen3-tiny-untied");
+    const model::Qwen3Weights w = model::load_qwen3_weights(model::Checkpoint(dir));
+    gpu::Qwen3GpuOptions plain, fast;
+    plain.dtype = fast.dtype = LmType::f32;
+    plain.kv_tokens = fast.kv_tokens = 2048;
+    plain.gemv_max_rows = 0;
+    plain.graphs = false;
+    gpu::Qwen3Gpu a(w, plain), b(w, fast);
+    const int V = a.config().vocab_size;
+    std::vector<int> prompt(70);
+    for (int i = 0; i < 70; ++i) prompt[i] = (i * 37 + 11) % V;
+    std::vector<int> sa, sb;
+    for (gpu::Qwen3Gpu* lm : {&a, &b}) {
+        const int s = lm->new_sequence();
+        std::vector<model::LmStep> steps;
+        for (int t : prompt) steps.push_back({s, t});
+        lm->forward(steps, std::vector<int>{});
+        auto& seqs = lm == &a ? sa : sb;
+        for (int k = 0; k < 3; ++k) seqs.push_back(lm->fork(s));
+    }
+    std::vector<int> tok = {1, 2, 3};
+    for (int step = 0; step < 64; ++step) {
+        std::vector<model::LmStep> xa, xb;
+        for (int k = 0; k < 3; ++k) xa.push_back({sa[k], tok[k]}), xb.push_back({sb[k], tok[k]});
+        const auto la = a.forward(xa, std::vector<int>{0, 1, 2}), lb = b.forward(xb, std::vector<int>{0, 1, 2});
+        ASSERT_LT(max_abs_diff(la, lb), 1e-4) << "step " << step;
+        for (int k = 0; k < 3; ++k)
+            tok[k] = static_cast<int>(std::max_element(la.begin() + k * V, la.begin() + (k + 1) * V) - (la.begin() + k * V));
+    }
+    // Greedy picks on the device take the same path.
+    std::vector<model::SampledToken> pa, pb;
+    model::SamplingParams g;
+    g.greedy = true;
+    std::vector<model::LmStep> xa, xb;
+    for (int k = 0; k < 3; ++k) xa.push_back({sa[k], tok[k]}), xb.push_back({sb[k], tok[k]});
+    a.forward_pick(xa, std::vector<int>{0, 1, 2}, g, {}, &pa);
+    b.forward_pick(xb, std::vector<int>{0, 1, 2}, g, {}, &pb);
+    for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(pa[k].token, pb[k].token);
+        EXPECT_NEAR(pa[k].logprob, pb[k].logprob, 1e-4);
+    }
 #endif
 }

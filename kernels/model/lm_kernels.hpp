@@ -29,12 +29,35 @@ void lm_qk_norm_rope(const float* qkv, const float* bias, int rows, int NH, int 
                      const float* kn, float eps, const int* pos, const float* inv_freq, const int* slot, void* k_cache,
                      void* v_cache, LmType t, float* q, void* stream);
 
+// How lm_attention spreads a row's positions over blocks: splits = 1 is one block per
+// (row, kv head); splits > 1 cuts positions into chunks of split_len (blocks past a row's
+// length do nothing) with partial results in work (lm_attention_work_floats floats).
+struct LmAttentionSplit {
+    int splits = 1;
+    int split_len = 0;
+    float* work = nullptr;
+};
+// The split for a step of `rows` rows whose longest row has max_len positions on a GPU of
+// sm_count SMs: one split when rows x NKV blocks already fill the GPU, else chunks of 64
+// positions, their count rounded up to a power of two (so one captured graph serves a range
+// of lengths); when `work` (work_floats floats) holds fewer splits, the chunks double.
+LmAttentionSplit lm_attention_split(int rows, int NKV, int max_len, int sm_count, float* work, std::size_t work_floats,
+                                    int NH, int D);
+std::size_t lm_attention_work_floats(int rows, int NH, int D, int splits);
+
 // Causal GQA attention over a paged cache: row r attends to positions [0, len[r]) of its
 // sequence, whose token slots are pages[page_off[r] + p / page_size] * page_size + p % page_size.
-// out [rows, NH D] of type t. Softmax in fp32 with scale 1/sqrt(D).
+// out [rows, NH D] of type t. Softmax in fp32 with scale 1/sqrt(D). The result does not
+// depend on the split beyond fp32 rounding of the merge.
 void lm_attention(const float* q, const void* k_cache, const void* v_cache, LmType t, const int* pages,
                   const int* page_off, const int* len, int page_size, int rows, int NH, int NKV, int D, void* out,
-                  void* stream);
+                  void* stream, const LmAttentionSplit& split = {});
+
+// Skinny GEMM for decode steps of 1..8 rows, where the product is a stream of the weights:
+// Y[r, o] = sum_i X[r, i] W[o, i] + beta Y[r, o] for W [out, in] and X [rows, in] of type t,
+// Y [rows, out] fp32, fp32 accumulation (the CPU twin is model/qwen3/kernels.hpp linear()).
+void lm_gemv(const void* W, const void* X, LmType t, int rows, int out, int in, float beta, float* Y, void* stream);
+constexpr int kLmGemvMaxRows = 8;
 
 // out[r, i] = T(silu(gu[r, i]) * gu[r, I + i]) for gate|up rows gu [rows, 2I] fp32.
 void lm_swiglu(const float* gu, int rows, int I, void* out, LmType t, void* stream);

@@ -1,12 +1,16 @@
 // Host side of the CUDA Qwen3 forward (kernels in lm_*.cu): weight upload, the paged KV
-// cache, the per-step row tables and the layer loop with cuBLAS GEMMs. Everything runs on
-// the legacy default stream, so the synchronous copies of DeviceBuffer order with it.
+// cache, the per-step row tables and the layer loop with cuBLAS GEMMs (lm_gemv at <= 8 rows).
+// Kernels run on the model's own stream, created blocking, so DeviceBuffer's synchronous
+// copies (legacy default stream) still order with them; a chunk of <= 8 rows is captured
+// once per (rows, out rows, attention split) into a CUDA graph and replayed: a decode step of
+// Qwen3-8B is ~330 launches, a few microseconds each when launched one by one.
 #include "kernels/model/qwen3_gpu.hpp"
 
 #include <cublas_v2.h>
 #include <cuda_runtime.h>
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -39,6 +43,43 @@ struct Qwen3Gpu::Impl {
     model::Qwen3Config c;
     Qwen3GpuOptions opt;
     cublasHandle_t blas = nullptr;
+    cudaStream_t stream = nullptr;
+    int sm_count = 1;
+    DeviceBuffer attn_work;  // split attention partials for chunks of <= kLmGemvMaxRows rows
+    // Captured chunks: key (rows, out rows, splits, split_len); valid while the buffers it
+    // baked in have not moved (reserve() reallocates when a chunk needs more).
+    struct Captured {
+        cudaGraphExec_t exec = nullptr;
+        std::vector<const void*> buffers;
+    };
+    std::map<std::array<int, 4>, Captured> graphs;
+    // Profiling: an event after each kernel group, tagged with the group's kind.
+    bool profiling = false;
+    std::vector<cudaEvent_t> events;
+    std::vector<int> event_kind;
+    Qwen3Gpu::Profile prof;
+    enum Kind { kGemm = 0, kAttention = 1, kOther = 2 };
+    void mark(int kind) {
+        if (!profiling) return;
+        if (event_kind.size() + 1 > events.size()) {
+            cudaEvent_t e;
+            CADMATE_CUDA_CHECK(cudaEventCreate(&e));
+            events.push_back(e);
+        }
+        CADMATE_CUDA_CHECK(cudaEventRecord(events[event_kind.size()], stream));
+        event_kind.push_back(kind);
+    }
+    void collect_profile() {
+        if (!profiling || event_kind.size() < 2) return;
+        CADMATE_CUDA_CHECK(cudaEventSynchronize(events[event_kind.size() - 1]));
+        for (std::size_t i = 1; i < event_kind.size(); ++i) {
+            float ms = 0;
+            CADMATE_CUDA_CHECK(cudaEventElapsedTime(&ms, events[i - 1], events[i]));
+            (event_kind[i] == kGemm ? prof.gemm_ms : event_kind[i] == kAttention ? prof.attention_ms : prof.other_ms) += ms;
+        }
+        prof.chunks += 1;
+        event_kind.clear();
+    }
     DeviceBuffer embed, lm_head, final_norm, inv_freq;
     bool tied = false;
     std::vector<LayerBuffers> layers;
@@ -57,6 +98,10 @@ struct Qwen3Gpu::Impl {
 
     // Y[rows, out] (fp32) = X[rows, in] W[out, in]^T + beta Y (cuBLAS is column-major: Y^T = W X^T).
     void gemm(const void* W, const void* X, float* Y, int out, int rows, int in, float beta) {
+        if (rows <= opt.gemv_max_rows && rows <= kLmGemvMaxRows) {
+            lm_gemv(W, X, opt.dtype, rows, out, in, beta, Y, stream);
+            return;
+        }
         const float alpha = 1.0f;
         cublas_check(cublasGemmEx(blas, CUBLAS_OP_T, CUBLAS_OP_N, out, rows, in, &alpha, W, ab_type(), in, X, ab_type(),
                                   in, &beta, Y, CUDA_R_32F, out, CUBLAS_COMPUTE_32F, CUBLAS_GEMM_DEFAULT),
@@ -96,11 +141,12 @@ struct Qwen3Gpu::Impl {
         tab.reserve(sz(6, R) + pages.size());
         for (const auto* v : {&tokens, &pos, &slot, &page_off, &len, &out}) tab.insert(tab.end(), v->begin(), v->end());
         tab.insert(tab.end(), pages.begin(), pages.end());
-        ints.reserve(tab.size() * sizeof(int));
+        // Headroom (a power of two): the page lists grow every page_size tokens, and a moved
+        // table would invalidate the captured graphs that read it.
+        std::size_t table_bytes = 4096;
+        while (table_bytes < tab.size() * sizeof(int)) table_bytes *= 2;
+        ints.reserve(table_bytes);
         ints.upload(tab.data(), tab.size() * sizeof(int));
-        const int* d = ints.as<int>();
-        const int *d_tok = d, *d_pos = d + R, *d_slot = d + 2 * R, *d_off = d + 3 * R, *d_len = d + 4 * R,
-                  *d_out = d + 5 * R, *d_pages = d + 5 * R + O;
 
         h.reserve(sz(R, H) * 4);
         xn.reserve(sz(R, H) * tb());
@@ -111,30 +157,91 @@ struct Qwen3Gpu::Impl {
         act.reserve(sz(R, I) * tb());
         xo.reserve(std::max<std::size_t>(sz(O, H) * tb(), 16));
         logits.reserve(std::max<std::size_t>(sz(O, V) * 4, 16));
+        const int max_len = R ? *std::max_element(len.begin(), len.end()) : 0;
+        const bool small = R <= opt.gemv_max_rows && R <= kLmGemvMaxRows;
+        const LmAttentionSplit split =
+            small ? lm_attention_split(R, NKV, max_len, sm_count, attn_work.as<float>(), attn_work.bytes() / 4, NH, D)
+                  : LmAttentionSplit{};
+
+        if (!(small && opt.graphs) || profiling) {
+            mark(kOther);  // the start
+            enqueue_chunk(R, O, split);
+            collect_profile();
+            return logits.as<float>();
+        }
+        const std::array<int, 4> key = {R, O, split.splits, split.split_len};
+        const std::vector<const void*> now = {ints.data(), h.data(), xn.data(), qkv.data(), q.data(), att.data(),
+                                              gu.data(), act.data(), xo.data(), logits.data(), attn_work.data()};
+        auto it = graphs.find(key);
+        if (it != graphs.end() && it->second.buffers != now) {
+            CADMATE_CUDA_CHECK(cudaGraphExecDestroy(it->second.exec));
+            graphs.erase(it);
+            it = graphs.end();
+        }
+        if (it == graphs.end()) {
+            cudaGraph_t graph = nullptr;
+            CADMATE_CUDA_CHECK(cudaStreamBeginCapture(stream, cudaStreamCaptureModeThreadLocal));
+            try {
+                enqueue_chunk(R, O, split);
+            } catch (...) {
+                cudaStreamEndCapture(stream, &graph);
+                if (graph) cudaGraphDestroy(graph);
+                throw;
+            }
+            CADMATE_CUDA_CHECK(cudaStreamEndCapture(stream, &graph));
+            Captured cap;
+            cap.buffers = now;
+            const cudaError_t e = cudaGraphInstantiate(&cap.exec, graph, 0);
+            cudaGraphDestroy(graph);
+            CADMATE_CUDA_CHECK(e);
+            it = graphs.emplace(key, std::move(cap)).first;
+        }
+        CADMATE_CUDA_CHECK(cudaGraphLaunch(it->second.exec, stream));
+        return logits.as<float>();
+    }
+
+    // The chunk's kernels on `stream` (the row tables already in `ints`): the layer loop,
+    // then the final norm and lm_head for the out rows.
+    void enqueue_chunk(int R, int O, const LmAttentionSplit& split) {
+        const int H = c.hidden_size, I = c.intermediate_size, NH = c.num_attention_heads, NKV = c.num_key_value_heads,
+                  D = c.head_dim, V = c.vocab_size;
+        const int* d = ints.as<int>();
+        const int *d_tok = d, *d_pos = d + R, *d_slot = d + 2 * R, *d_off = d + 3 * R, *d_len = d + 4 * R,
+                  *d_out = d + 5 * R, *d_pages = d + 5 * R + O;
         const float eps = static_cast<float>(c.rms_norm_eps);
 
-        lm_embed(embed.data(), opt.dtype, d_tok, R, H, h.as<float>(), nullptr);
+        lm_embed(embed.data(), opt.dtype, d_tok, R, H, h.as<float>(), stream);
         for (int l = 0; l < c.num_hidden_layers; ++l) {
             LayerBuffers& L = layers[static_cast<std::size_t>(l)];
-            lm_rms_norm(h.as<float>(), nullptr, R, H, L.in_norm.as<float>(), eps, xn.data(), opt.dtype, nullptr);
+            lm_rms_norm(h.as<float>(), nullptr, R, H, L.in_norm.as<float>(), eps, xn.data(), opt.dtype, stream);
+            mark(kOther);
             gemm(L.qkv.data(), xn.data(), qkv.as<float>(), QKV(), R, H, 0.0f);
+            mark(kGemm);
             lm_qk_norm_rope(qkv.as<float>(), L.qkv_bias.bytes() ? L.qkv_bias.as<float>() : nullptr, R, NH, NKV, D,
                             L.qn.as<float>(), L.kn.as<float>(), eps, d_pos, inv_freq.as<float>(), d_slot, k_layer(l),
-                            v_layer(l), opt.dtype, q.as<float>(), nullptr);
+                            v_layer(l), opt.dtype, q.as<float>(), stream);
+            mark(kOther);
             lm_attention(q.as<float>(), k_layer(l), v_layer(l), opt.dtype, d_pages, d_off, d_len, opt.page_size, R, NH,
-                         NKV, D, att.data(), nullptr);
+                         NKV, D, att.data(), stream, split);
+            mark(kAttention);
             gemm(L.o.data(), att.data(), h.as<float>(), H, R, QD(), 1.0f);
-            if (L.o_bias.bytes()) lm_add_bias(h.as<float>(), L.o_bias.as<float>(), R, H, nullptr);
-            lm_rms_norm(h.as<float>(), nullptr, R, H, L.post_norm.as<float>(), eps, xn.data(), opt.dtype, nullptr);
+            mark(kGemm);
+            if (L.o_bias.bytes()) lm_add_bias(h.as<float>(), L.o_bias.as<float>(), R, H, stream);
+            lm_rms_norm(h.as<float>(), nullptr, R, H, L.post_norm.as<float>(), eps, xn.data(), opt.dtype, stream);
+            mark(kOther);
             gemm(L.gu.data(), xn.data(), gu.as<float>(), 2 * I, R, H, 0.0f);
-            lm_swiglu(gu.as<float>(), R, I, act.data(), opt.dtype, nullptr);
+            mark(kGemm);
+            lm_swiglu(gu.as<float>(), R, I, act.data(), opt.dtype, stream);
+            mark(kOther);
             gemm(L.down.data(), act.data(), h.as<float>(), H, R, I, 1.0f);
+            mark(kGemm);
         }
         if (O > 0) {
-            lm_rms_norm(h.as<float>(), d_out, O, H, final_norm.as<float>(), eps, xo.data(), opt.dtype, nullptr);
+            lm_rms_norm(h.as<float>(), d_out, O, H, final_norm.as<float>(), eps, xo.data(), opt.dtype, stream);
+            mark(kOther);
             gemm((tied ? embed : lm_head).data(), xo.data(), logits.as<float>(), V, O, H, 0.0f);
+            mark(kGemm);
         }
-        return logits.as<float>();
     }
 
     // Reserves positions for every step, then runs the steps in chunks of max_rows. `sink`
@@ -196,7 +303,11 @@ struct Qwen3Gpu::Impl {
 
 Qwen3Gpu::Qwen3Gpu(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Qwen3Gpu::~Qwen3Gpu() {
-    if (impl_ && impl_->blas) cublasDestroy(impl_->blas);
+    if (!impl_) return;
+    for (auto& [key, cap] : impl_->graphs) cudaGraphExecDestroy(cap.exec);
+    for (cudaEvent_t e : impl_->events) cudaEventDestroy(e);
+    if (impl_->blas) cublasDestroy(impl_->blas);
+    if (impl_->stream) cudaStreamDestroy(impl_->stream);
 }
 
 namespace {
@@ -230,8 +341,15 @@ std::unique_ptr<Qwen3Gpu::Impl> new_impl(const model::Qwen3Config& c, const Qwen
     auto m = std::make_unique<Qwen3Gpu::Impl>();
     m->c = c;
     m->opt = opt;
+    CADMATE_CUDA_CHECK(cudaStreamCreate(&m->stream));  // blocking: orders with the legacy stream's copies
     cublas_check(cublasCreate(&m->blas), "cublasCreate");
-    cublas_check(cublasSetStream(m->blas, nullptr), "cublasSetStream");
+    cublas_check(cublasSetStream(m->blas, m->stream), "cublasSetStream");
+    int dev = 0;
+    CADMATE_CUDA_CHECK(cudaGetDevice(&dev));
+    CADMATE_CUDA_CHECK(cudaDeviceGetAttribute(&m->sm_count, cudaDevAttrMultiProcessorCount, dev));
+    // Split attention partials for up to 64 splits of the small chunks (4,096 positions at
+    // 64 a split; longer rows take longer splits).
+    m->attn_work = DeviceBuffer(lm_attention_work_floats(kLmGemvMaxRows, c.num_attention_heads, c.head_dim, 64) * 4);
     const std::vector<float> inv = model::cpu::rope_inv_freq(c.head_dim, c.rope_theta);
     m->inv_freq = DeviceBuffer::from(inv);
     return m;
@@ -317,6 +435,15 @@ int Qwen3Gpu::new_sequence() { return impl_->book->create(); }
 int Qwen3Gpu::length(int seq) const { return impl_->book->length(seq); }
 void Qwen3Gpu::release(int seq) { impl_->book->release(seq); }
 std::size_t Qwen3Gpu::weight_bytes() const { return impl_->wbytes; }
+void Qwen3Gpu::set_decode_path(int gemv_max_rows, bool graphs) {
+    impl_->opt.gemv_max_rows = gemv_max_rows;
+    impl_->opt.graphs = graphs;
+}
+void Qwen3Gpu::set_profiling(bool on) {
+    impl_->profiling = on;
+    if (on) impl_->prof = Profile{};
+}
+Qwen3Gpu::Profile Qwen3Gpu::profile() const { return impl_->prof; }
 std::int64_t Qwen3Gpu::kv_capacity_tokens() const { return impl_->slots; }
 int Qwen3Gpu::free_kv_pages() const { return impl_->book->free_pages(); }
 
@@ -373,12 +500,12 @@ bool Qwen3Gpu::forward_pick(std::span<const model::LmStep> steps, std::span<cons
     m.forward(steps, out_rows, [&](std::size_t first, std::size_t n, const float* dev) {
         if (!n) return;
         if (p.greedy) {
-            lm_argmax(dev, static_cast<int>(n), m.c.vocab_size, m.greedy_tok.as<int>(), m.greedy_lp.as<float>(), nullptr);
+            lm_argmax(dev, static_cast<int>(n), m.c.vocab_size, m.greedy_tok.as<int>(), m.greedy_lp.as<float>(), m.stream);
         } else {
             m.scratch.reserve(n * V * 4);
             lm_sample(dev, static_cast<int>(n), m.c.vocab_size, p.temperature, p.top_k, p.top_p,
                       m.uni.as<double>() + first, m.scratch.as<float>(), m.greedy_tok.as<int>(), m.greedy_lp.as<float>(),
-                      m.kept.as<float>(), nullptr);
+                      m.kept.as<float>(), m.stream);
         }
         tok.resize(n), lp.resize(n), km.assign(n, 1.0f);
         CADMATE_CUDA_CHECK(cudaMemcpy(tok.data(), m.greedy_tok.data(), n * 4, cudaMemcpyDeviceToHost));

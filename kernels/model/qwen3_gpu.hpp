@@ -1,5 +1,6 @@
 // Qwen3ForCausalLM on one CUDA GPU, behind the same CausalLm interface as the CPU forward.
-// Weights in bf16 (or fp32 for golden checks), GEMMs in cuBLAS with fp32 accumulation, the
+// Weights in bf16 (or fp32 for golden checks), GEMMs in cuBLAS with fp32 accumulation (our
+// own weight-streaming GEMV for decode steps of <= 8 rows, replayed as a CUDA graph), the
 // residual stream and every norm/softmax in fp32, and a paged KV cache (PagedKvBook) whose
 // forks share the prompt's pages. See docs/model.md ("CUDA path").
 #pragma once
@@ -20,6 +21,8 @@ struct Qwen3GpuOptions {
     int page_size = 16;       // tokens per KV page
     std::int64_t kv_tokens = 0;  // KV capacity in tokens; 0 = 60% of the free memory after weights (<= 4M)
     int max_rows = 2048;      // rows per forward chunk (a longer prefill runs in chunks, in order)
+    int gemv_max_rows = kLmGemvMaxRows;  // chunks of at most this many rows use lm_gemv, not cuBLAS (0: never)
+    bool graphs = true;       // replay a captured CUDA graph for chunks that use lm_gemv (decode steps)
 };
 
 class Qwen3Gpu final : public model::CausalLm {
@@ -42,6 +45,16 @@ public:
                       std::span<const double> uniforms, std::vector<model::SampledToken>* picked) override;
 
     std::size_t weight_bytes() const;  // bytes of every weight tensor read by one forward
+    // Switches the small-chunk path at run time (benchmarks compare it with cuBLAS launches).
+    void set_decode_path(int gemv_max_rows, bool graphs);
+    // GPU time by kind of work, summed over the chunks run while profiling is on (events
+    // between kernel groups; graphs are not used meanwhile, so the split is of plain launches).
+    struct Profile {
+        double gemm_ms = 0, attention_ms = 0, other_ms = 0;  // other: embed, norms, q/k norm + RoPE, SwiGLU, lm_head norm
+        int chunks = 0;
+    };
+    void set_profiling(bool on);
+    Profile profile() const;
     std::int64_t kv_capacity_tokens() const;
     int free_kv_pages() const;
 
