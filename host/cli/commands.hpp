@@ -26,6 +26,7 @@ Runner add_eval(CLI::App& app);
 Runner add_tokenize(CLI::App& app);
 Runner add_lm(CLI::App& app);
 Runner add_generate(CLI::App& app);
+Runner add_rollout(CLI::App& app);
 Runner add_import(CLI::App& app);
 Runner add_plan(CLI::App& app);
 Runner add_serve(CLI::App& app);

@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
     reg(cadmate::cli::add_import, "import", "Meshes of one assembly in world coordinates -> a normalised dataset with checks");
     reg(cadmate::cli::add_plan, "plan", "Assembly-by-disassembly planning: order, trajectories, A.2 initial poses");
     reg(cadmate::cli::add_generate, "generate", "Sample K rollouts per assembly with a Qwen3 checkpoint (Fig. 13 prompt) into a rollouts JSONL");
+    reg(cadmate::cli::add_rollout, "rollout", "Multi-turn cot rollouts (Fig. 11): the engine executes every turn and shows the model the new state");
     reg(cadmate::cli::add_bench, "bench", "Benchmark a workload (reward, sweep, chamfer, eval): median of repeats as JSON");
 
     try {

@@ -19,8 +19,9 @@ std::string shape_str(const std::vector<std::int64_t>& s) {
 
 }  // namespace
 
-Checkpoint::Checkpoint(const std::string& dir) : dir_(dir) {
-    config_ = load_qwen3_config(dir + "/config.json");
+Checkpoint::Checkpoint(const std::string& dir) : Checkpoint(dir, load_qwen3_config(dir + "/config.json")) {}
+
+Checkpoint::Checkpoint(const std::string& dir, Qwen3Config config) : dir_(dir), config_(std::move(config)) {
     const std::string single = dir + "/model.safetensors";
     const std::string index = dir + "/model.safetensors.index.json";
     if (file_exists(single)) {

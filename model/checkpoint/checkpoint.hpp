@@ -15,6 +15,8 @@ namespace cadmate::model {
 class Checkpoint {
 public:
     explicit Checkpoint(const std::string& dir);
+    // The tensors of `dir` with a config parsed elsewhere (a Qwen3-VL config's text_config).
+    Checkpoint(const std::string& dir, Qwen3Config config);
 
     const Qwen3Config& config() const { return config_; }
     const std::string& dir() const { return dir_; }

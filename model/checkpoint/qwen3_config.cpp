@@ -32,24 +32,32 @@ double get_num(const nlohmann::json& j, const char* key, const std::string& labe
 Qwen3Config parse_qwen3_config(const std::string& text, const std::string& label) {
     const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
     if (j.is_discarded() || !j.is_object()) throw ModelError(label + ": not a JSON object");
+    return parse_qwen3_config_object(j, label, Qwen3ConfigRules{});
+}
+
+Qwen3Config parse_qwen3_config_object(const nlohmann::json& j, const std::string& label, const Qwen3ConfigRules& rules) {
+    if (!j.is_object()) throw ModelError(label + ": not a JSON object");
     Qwen3Config c;
     if (j.contains("architectures") && j["architectures"].is_array() && !j["architectures"].empty() &&
         j["architectures"][0].is_string())
         c.architecture = j["architectures"][0].get<std::string>();
-    if (j.contains("model_type") && j["model_type"].is_string() && j["model_type"] != "qwen3")
+    if (j.contains("model_type") && j["model_type"].is_string() && j["model_type"] != rules.model_type)
         throw ModelError(label + ": model_type '" + j["model_type"].get<std::string>() +
-                         "' is not supported (want qwen3)");
+                         "' is not supported (want " + rules.model_type + ")");
     c.hidden_size = get_int(j, "hidden_size", label, true, 0);
     c.intermediate_size = get_int(j, "intermediate_size", label, true, 0);
     c.num_hidden_layers = get_int(j, "num_hidden_layers", label, true, 0);
     c.num_attention_heads = get_int(j, "num_attention_heads", label, true, 0);
     c.num_key_value_heads = get_int(j, "num_key_value_heads", label, false, c.num_attention_heads);
-    // Qwen3Config: head_dim defaults to hidden_size / num_attention_heads when absent.
-    c.head_dim = get_int(j, "head_dim", label, false, c.hidden_size / c.num_attention_heads);
+    // Qwen3Config: head_dim defaults to hidden_size / num_attention_heads when absent
+    // (Qwen3VLTextConfig: 128).
+    c.head_dim = get_int(j, "head_dim", label, false,
+                         rules.default_head_dim > 0 ? rules.default_head_dim : c.hidden_size / c.num_attention_heads);
     c.vocab_size = get_int(j, "vocab_size", label, true, 0);
-    c.max_position_embeddings = get_int(j, "max_position_embeddings", label, false, 32768);
+    c.max_position_embeddings =
+        get_int(j, "max_position_embeddings", label, false, rules.default_max_position_embeddings);
     c.rms_norm_eps = get_num(j, "rms_norm_eps", label, 1e-6);
-    c.rope_theta = get_num(j, "rope_theta", label, 1000000.0);
+    c.rope_theta = get_num(j, "rope_theta", label, rules.default_rope_theta);
     if (j.contains("tie_word_embeddings")) {
         if (!j["tie_word_embeddings"].is_boolean()) throw ModelError(label + ": 'tie_word_embeddings' must be a boolean");
         c.tie_word_embeddings = j["tie_word_embeddings"].get<bool>();

@@ -1,5 +1,6 @@
-// Autoregressive generation with the CPU Qwen3: one prefill of the prompt, its KV cache
-// copied to each of K samples, then batched decode steps over the samples still running.
+// Autoregressive generation on a CausalLm: one prefill of the prompt, its KV cache forked
+// to each of K samples, then batched decode steps over the samples still running; and the
+// same decode continuing sequences that are already live (multi-turn rollouts).
 #pragma once
 
 #include <cstdint>
@@ -41,6 +42,20 @@ std::vector<Generation> generate(CausalLm& model, const BpeTokenizer* tokenizer,
 std::vector<std::vector<Generation>> generate_many(CausalLm& model, const BpeTokenizer* tokenizer,
                                                    const std::vector<std::vector<int>>& prompts, int samples,
                                                    const GenerateOptions& opt, std::uint64_t first_sample = 0);
+// Continuing live sequences (multi-turn rollouts): each item's `append` tokens (at least one)
+// are fed first, all items in one forward, and the logits of each item's last appended token
+// start its generation; then the same batched decode as generate_many. `rng` is the item's
+// own stream, advanced in place, so a conversation's turns draw from one continuing stream.
+// The sequences stay live (the caller owns and releases them). Afterwards a sequence holds
+// what it held, `append`, and every generated id but the last one: a generation's final
+// token is never fed, so start the next call's `append` with it.
+struct Continuation {
+    int seq = 0;
+    std::vector<int> append;
+    SampleRng* rng = nullptr;
+};
+std::vector<Generation> continue_many(CausalLm& model, const BpeTokenizer* tokenizer,
+                                      const std::vector<Continuation>& items, const GenerateOptions& opt);
 // The CPU forward (wrapped in a Qwen3CpuLm).
 std::vector<Generation> generate(const Qwen3Cpu& model, const BpeTokenizer* tokenizer, std::span<const int> prompt,
                                  int samples, const GenerateOptions& opt, std::uint64_t first_sample = 0,

@@ -52,10 +52,14 @@ std::vector<float> rope_inv_freq(int head_dim, double theta) {
     return f;
 }
 
-void rope(float* heads, int n_heads, int head_dim, int pos, const std::vector<float>& inv_freq) {
+namespace {
+// rotate_half with frequency i at position pos_of(i): one body for RoPE and MRoPE, so the
+// two agree bit for bit when the positions do.
+template <class PosOf>
+void rotate(float* heads, int n_heads, int head_dim, PosOf pos_of, const std::vector<float>& inv_freq) {
     const int half = head_dim / 2;
     for (int i = 0; i < half; ++i) {
-        const float a = static_cast<float>(pos) * inv_freq[static_cast<std::size_t>(i)];
+        const float a = static_cast<float>(pos_of(i)) * inv_freq[static_cast<std::size_t>(i)];
         const float c = std::cos(a), s = std::sin(a);
         for (int h = 0; h < n_heads; ++h) {
             float* x = heads + static_cast<std::size_t>(h) * head_dim;
@@ -64,6 +68,23 @@ void rope(float* heads, int n_heads, int head_dim, int pos, const std::vector<fl
             x[i + half] = x2 * c + x1 * s;
         }
     }
+}
+}  // namespace
+
+void rope(float* heads, int n_heads, int head_dim, int pos, const std::vector<float>& inv_freq) {
+    rotate(heads, n_heads, head_dim, [pos](int) { return pos; }, inv_freq);
+}
+
+int mrope_axis(int i, const std::array<int, 3>& section) {
+    if (i % 3 == 1 && i < 3 * section[1]) return 1;
+    if (i % 3 == 2 && i < 3 * section[2]) return 2;
+    return 0;
+}
+
+void mrope(float* heads, int n_heads, int head_dim, const std::array<int, 3>& pos, const std::vector<float>& inv_freq,
+           const std::array<int, 3>& section) {
+    rotate(heads, n_heads, head_dim, [&](int i) { return pos[static_cast<std::size_t>(mrope_axis(i, section))]; },
+           inv_freq);
 }
 
 void swiglu(float* a, const float* b, std::size_t n) {

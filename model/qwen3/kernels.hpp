@@ -2,6 +2,7 @@
 // (Eigen blocks spread over TBB), RMSNorm as HF computes it, NeoX RoPE, SiLU.
 #pragma once
 
+#include <array>
 #include <vector>
 
 namespace cadmate::model::cpu {
@@ -15,6 +16,14 @@ void rms_norm_to(const float* x, float* y, int rows, int n, const float* weight,
 std::vector<float> rope_inv_freq(int head_dim, double theta);
 // Rotates heads [n_heads][head_dim] in place at `pos` (rotate_half: halves, not pairs).
 void rope(float* heads, int n_heads, int head_dim, int pos, const std::vector<float>& inv_freq);
+// Qwen3-VL's interleaved MRoPE: frequency i rotates by the h position when i % 3 == 1 and
+// i < 3 * section[1], by the w position when i % 3 == 2 and i < 3 * section[2], else by the
+// t position (transformers' apply_interleaved_mrope); then the same rotate_half as rope().
+// With pos t == h == w this is rope() bit for bit.
+void mrope(float* heads, int n_heads, int head_dim, const std::array<int, 3>& pos, const std::vector<float>& inv_freq,
+           const std::array<int, 3>& section);
+// Which of (t, h, w) frequency i of the interleaved layout follows.
+int mrope_axis(int i, const std::array<int, 3>& section);
 // a[i] = silu(a[i]) * b[i]
 void swiglu(float* a, const float* b, std::size_t n);
 

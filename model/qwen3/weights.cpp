@@ -4,15 +4,15 @@
 
 namespace cadmate::model {
 
-Qwen3Weights load_qwen3_weights(const Checkpoint& ckpt) {
+Qwen3Weights load_qwen3_weights(const Checkpoint& ckpt, const std::string& prefix) {
     const Qwen3Config& c = ckpt.config();
     Qwen3Weights w;
     w.config = c;
     const std::int64_t H = c.hidden_size, I = c.intermediate_size, V = c.vocab_size, D = c.head_dim;
     const std::int64_t QD = static_cast<std::int64_t>(c.num_attention_heads) * D;
     const std::int64_t KD = static_cast<std::int64_t>(c.num_key_value_heads) * D;
-    w.embed = ckpt.load_f32("model.embed_tokens.weight", {V, H});
-    w.final_norm = ckpt.load_f32("model.norm.weight", {H});
+    w.embed = ckpt.load_f32(prefix + "embed_tokens.weight", {V, H});
+    w.final_norm = ckpt.load_f32(prefix + "norm.weight", {H});
     const bool has_head = ckpt.has("lm_head.weight");
     w.tied = c.tie_word_embeddings || !has_head;
     if (!c.tie_word_embeddings && !has_head)
@@ -22,7 +22,7 @@ Qwen3Weights load_qwen3_weights(const Checkpoint& ckpt) {
         return ckpt.has(name) ? ckpt.load_f32(name, {n}) : std::vector<float>{};
     };
     for (int l = 0; l < c.num_hidden_layers; ++l) {
-        const std::string p = "model.layers." + std::to_string(l) + ".";
+        const std::string p = prefix + "layers." + std::to_string(l) + ".";
         Qwen3LayerWeights L;
         L.input_norm = ckpt.load_f32(p + "input_layernorm.weight", {H});
         L.post_norm = ckpt.load_f32(p + "post_attention_layernorm.weight", {H});

@@ -28,7 +28,9 @@ struct Qwen3Weights {
 };
 
 // lm_head comes from embed_tokens when config.tie_word_embeddings is set or lm_head.weight
-// is absent (what transformers does for a tied save_pretrained).
-Qwen3Weights load_qwen3_weights(const Checkpoint& ckpt);
+// is absent (what transformers does for a tied save_pretrained). `prefix` names the text
+// model's tensors (embed_tokens, layers.N..., norm): "model." for Qwen3ForCausalLM,
+// "model.language_model." for Qwen3VLForConditionalGeneration; lm_head.weight is top-level.
+Qwen3Weights load_qwen3_weights(const Checkpoint& ckpt, const std::string& prefix = "model.");
 
 }  // namespace cadmate::model

@@ -1,0 +1,117 @@
+// Qwen3VLForConditionalGeneration's language side on the CPU (fp32): the Qwen3 decoder of
+// model/qwen3/qwen3_cpu with interleaved MRoPE, image rows fed with the vision encoder's
+// embeddings, and DeepStack (the encoder's intermediate features added to the image rows
+// after the first decoder layers), as transformers' Qwen3VLModel / Qwen3VLTextModel.
+//
+// Prefilling a prompt with images:
+//   1. Run the vision encoder on each image (model/vision/vision_encoder_cpu.hpp) and keep,
+//      per image, its grid_thw, merged embeddings [tokens][hidden] and DeepStack features
+//      [k][tokens][hidden] as an ImageFeatures.
+//   2. Build the ids: the text with one image placeholder per image (the image token, bare or
+//      between vision_start / vision_end), then expand_prompt(ids, grids) (or
+//      expand_image_placeholders): each image becomes N = t*h*w/merge^2 image tokens.
+//   3. Either call prefill(seq, ids, images) and decode(...) here, or, for generate(), wrap
+//      the model in a Qwen3VLCpuLm, queue_images(images) and pass the expanded ids as the
+//      prompt: the first chunk of a fresh sequence takes the queued images, in order, for its
+//      image runs; every later step is text at position slot + rope_delta (what
+//      transformers' generate does after the prefill), so the decode loop, fork and batched
+//      decode run unchanged.
+#pragma once
+
+#include <deque>
+#include <map>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "model/checkpoint/qwen3vl_config.hpp"
+#include "model/qwen3/causal_lm.hpp"
+#include "model/qwen3/qwen3_cpu.hpp"
+#include "model/vision/vision_encoder_cpu.hpp"
+#include "model/vl/mrope_positions.hpp"
+
+namespace cadmate::model {
+
+// One image's vision-encoder output.
+struct ImageFeatures {
+    GridThw grid;
+    std::vector<float> embeds;                  // [tokens][text hidden]
+    std::vector<std::vector<float>> deepstack;  // [k][tokens][text hidden], k <= decoder layers
+};
+
+// The vision encoder's output for several images (concatenated in grid order) split into
+// one ImageFeatures per image. ModelError when its token counts do not match the grids.
+std::vector<ImageFeatures> split_vision_output(const VisionOutput& out, std::span<const GridThw> grids, int merge);
+
+// A sequence: its KV cache and the rope delta its prompt's images left (0 for text only).
+struct VlSequence {
+    KVCache cache;
+    int rope_delta = 0;
+};
+
+class Qwen3VLCpu {
+public:
+    Qwen3VLCpu(Qwen3VLConfig config, Qwen3Weights text);
+    // config.json + the text tensors of a Qwen3-VL checkpoint directory: model.language_model.*
+    // (or the older model.* layout) and lm_head.weight (absent or tied: the embedding).
+    explicit Qwen3VLCpu(const std::string& dir);
+
+    const Qwen3VLConfig& config() const { return config_; }
+    const Qwen3Cpu& text() const { return text_; }
+    VisionTokenIds vision_tokens() const;
+    VlSequence new_sequence() const { return {text_.new_cache(), 0}; }
+    std::vector<int> expand_prompt(std::span<const int> ids, std::span<const GridThw> grids) const {
+        return expand_image_placeholders(ids, grids, vision_tokens());
+    }
+
+    // Ids appended to one sequence. With images, the ids' image runs take them in order
+    // (positions by mrope_positions, offset by the sequence's next text position) and the
+    // sequence's rope_delta grows by the chunk's; without, every id is text (an image token
+    // too, as transformers treats one when no image is given).
+    struct Chunk {
+        VlSequence* seq = nullptr;
+        std::span<const int> ids;
+        std::vector<const ImageFeatures*> images;
+    };
+    // Every chunk in one forward (a sequence's chunks in order); logits
+    // [out_rows.size()][vocab] of the listed rows, a row being an index into the chunks' ids
+    // concatenated. Nothing changes when it throws.
+    std::vector<float> forward(std::span<const Chunk> chunks, std::span<const int> out_rows) const;
+    // Logits of the last id, or of every id when all_logits.
+    std::vector<float> prefill(VlSequence& seq, std::span<const int> ids, std::span<const ImageFeatures> images,
+                               bool all_logits = false) const;
+    // One text token for each of several distinct sequences; logits [B][vocab].
+    std::vector<float> decode(std::span<VlSequence* const> seqs, std::span<const int> tokens) const;
+
+private:
+    Qwen3VLCpu(const std::string& dir, Qwen3VLConfig config);
+    Qwen3VLConfig config_;  // before text_: the loader reads it
+    Qwen3Cpu text_;
+};
+
+// Qwen3VLCpu behind the CausalLm interface (see the top of this file).
+class Qwen3VLCpuLm final : public CausalLm {
+public:
+    explicit Qwen3VLCpuLm(const Qwen3VLCpu& model) : model_(model) {}
+    const Qwen3Config& config() const override { return model_.config().text; }
+    const char* device() const override { return "cpu"; }
+    int new_sequence() override;
+    int fork(int seq) override;  // the copy keeps the rope delta
+    void release(int seq) override;
+    int length(int seq) const override;
+    int rope_delta(int seq) const;
+    // Images for the next prompts' image runs, in order.
+    void queue_images(std::vector<ImageFeatures> images);
+    std::size_t queued_images() const { return queue_.size(); }
+    std::vector<float> forward(std::span<const LmStep> steps, std::span<const int> out_rows) override;
+
+private:
+    VlSequence& seq(int id);
+    const VlSequence& seq(int id) const;
+    const Qwen3VLCpu& model_;
+    std::map<int, VlSequence> seqs_;
+    std::deque<ImageFeatures> queue_;
+    int next_ = 0;
+};
+
+}  // namespace cadmate::model
