@@ -5,6 +5,7 @@
 // sequences prefilled from scratch; bf16 near fp32. Skipped with a message without a GPU.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -13,6 +14,7 @@
 
 #include "device/device_select.hpp"
 #include "gpu_test_util.hpp"
+#include "model/checkpoint/qwen3vl_config.hpp"
 #include "model/checkpoint/read_text.hpp"
 #include "model/common/model_error.hpp"
 #include "model/generate/generate.hpp"
@@ -107,33 +109,51 @@ TEST(Qwen3GpuKernels, RmsNormMatchesCpu) {
 TEST(Qwen3GpuKernels, QkNormRopeMatchesCpuAndWritesTheCache) {
     REQUIRE_GPU();
 #if CADMATE_HAVE_CUDA
-    const int R = 3, NH = 4, NKV = 2, D = 64, W = (NH + 2 * NKV) * D, slots = 10;
-    const auto qkv = randn(R * W, 3), qn = randn(D, 4), kn = randn(D, 5);
-    const std::vector<int> pos = {0, 17, 3000}, slot = {7, 2, 9};
-    const auto inv = model::cpu::rope_inv_freq(D, 1e6);
-    DeviceBuffer dqkv = DeviceBuffer::from(qkv), dqn = DeviceBuffer::from(qn), dkn = DeviceBuffer::from(kn),
-                 dpos = DeviceBuffer::from(pos), dslot = DeviceBuffer::from(slot), dinv = DeviceBuffer::from(inv),
-                 dk(slots * NKV * D * 4), dv(slots * NKV * D * 4), dq(R * NH * D * 4);
-    dk.fill_bytes(0, dk.bytes());
-    dv.fill_bytes(0, dv.bytes());
-    gpu::lm_qk_norm_rope(dqkv.as<float>(), nullptr, R, NH, NKV, D, dqn.as<float>(), dkn.as<float>(), 1e-6f,
-                         dpos.as<int>(), dinv.as<float>(), dslot.as<int>(), dk.data(), dv.data(), LmType::f32,
-                         dq.as<float>(), nullptr);
-    const auto q = download_f32(dq, R * NH * D), k = download_f32(dk, slots * NKV * D), v = download_f32(dv, slots * NKV * D);
-    for (int r = 0; r < R; ++r) {
-        std::vector<float> qr(qkv.begin() + r * W, qkv.begin() + r * W + NH * D);
-        std::vector<float> kr(qkv.begin() + r * W + NH * D, qkv.begin() + r * W + (NH + NKV) * D);
-        model::cpu::rms_norm(qr.data(), NH, D, D, qn.data(), 1e-6);
-        model::cpu::rms_norm(kr.data(), NKV, D, D, kn.data(), 1e-6);
-        model::cpu::rope(qr.data(), NH, D, pos[r], inv);
-        model::cpu::rope(kr.data(), NKV, D, pos[r], inv);
-        for (int i = 0; i < NH * D; ++i) EXPECT_NEAR(q[r * NH * D + i], qr[i], 2e-5) << r << " " << i;
-        for (int i = 0; i < NKV * D; ++i) {
-            EXPECT_NEAR(k[slot[r] * NKV * D + i], kr[i], 2e-5);
-            EXPECT_EQ(v[slot[r] * NKV * D + i], qkv[r * W + (NH + NKV) * D + i]);
+    // Plain RoPE (one position a row) and Qwen3-VL's interleaved MRoPE (t, h, w a row, the
+    // frequency's axis from the table), against model/qwen3/kernels.hpp rope / mrope.
+    for (const bool vl : {false, true}) {
+        const int R = 3, NH = 4, NKV = 2, D = 64, W = (NH + 2 * NKV) * D, slots = 10;
+        const auto qkv = randn(R * W, 3), qn = randn(D, 4), kn = randn(D, 5);
+        const std::vector<int> pos1 = {0, 17, 3000}, slot = {7, 2, 9};
+        const std::vector<std::array<int, 3>> pos3 = {{0, 0, 0}, {5, 9, 2}, {3000, 12, 2999}};
+        const std::array<int, 3> section = {16, 8, 8};  // D / 2 frequencies
+        std::vector<int> pos, axis;
+        for (int r = 0; r < R; ++r)
+            if (vl)
+                pos.insert(pos.end(), pos3[r].begin(), pos3[r].end());
+            else
+                pos.push_back(pos1[r]);
+        for (int j = 0; j < D / 2; ++j) axis.push_back(model::cpu::mrope_axis(j, section));
+        const auto inv = model::cpu::rope_inv_freq(D, 1e6);
+        DeviceBuffer dqkv = DeviceBuffer::from(qkv), dqn = DeviceBuffer::from(qn), dkn = DeviceBuffer::from(kn),
+                     dpos = DeviceBuffer::from(pos), dslot = DeviceBuffer::from(slot), dinv = DeviceBuffer::from(inv),
+                     daxis = DeviceBuffer::from(axis), dk(slots * NKV * D * 4), dv(slots * NKV * D * 4), dq(R * NH * D * 4);
+        dk.fill_bytes(0, dk.bytes());
+        dv.fill_bytes(0, dv.bytes());
+        gpu::lm_qk_norm_rope(dqkv.as<float>(), nullptr, R, NH, NKV, D, dqn.as<float>(), dkn.as<float>(), 1e-6f,
+                             dpos.as<int>(), vl ? 3 : 1, vl ? daxis.as<int>() : nullptr, dinv.as<float>(), dslot.as<int>(),
+                             dk.data(), dv.data(), LmType::f32, dq.as<float>(), nullptr);
+        const auto q = download_f32(dq, R * NH * D), k = download_f32(dk, slots * NKV * D), v = download_f32(dv, slots * NKV * D);
+        for (int r = 0; r < R; ++r) {
+            std::vector<float> qr(qkv.begin() + r * W, qkv.begin() + r * W + NH * D);
+            std::vector<float> kr(qkv.begin() + r * W + NH * D, qkv.begin() + r * W + (NH + NKV) * D);
+            model::cpu::rms_norm(qr.data(), NH, D, D, qn.data(), 1e-6);
+            model::cpu::rms_norm(kr.data(), NKV, D, D, kn.data(), 1e-6);
+            if (vl) {
+                model::cpu::mrope(qr.data(), NH, D, pos3[r], inv, section);
+                model::cpu::mrope(kr.data(), NKV, D, pos3[r], inv, section);
+            } else {
+                model::cpu::rope(qr.data(), NH, D, pos1[r], inv);
+                model::cpu::rope(kr.data(), NKV, D, pos1[r], inv);
+            }
+            for (int i = 0; i < NH * D; ++i) EXPECT_NEAR(q[r * NH * D + i], qr[i], 2e-5) << r << " " << i << " vl " << vl;
+            for (int i = 0; i < NKV * D; ++i) {
+                EXPECT_NEAR(k[slot[r] * NKV * D + i], kr[i], 2e-5);
+                EXPECT_EQ(v[slot[r] * NKV * D + i], qkv[r * W + (NH + NKV) * D + i]);
+            }
         }
+        EXPECT_EQ(k[0], 0.0f);  // slot 0 untouched
     }
-    EXPECT_EQ(k[0], 0.0f);  // slot 0 untouched
 #endif
 }
 
@@ -582,6 +602,88 @@ TEST(Qwen3Gpu, GraphsAndGemvGiveTheCublasLogits) {
     for (int k = 0; k < 3; ++k) {
         EXPECT_EQ(pa[k].token, pb[k].token);
         EXPECT_NEAR(pa[k].logprob, pb[k].logprob, 1e-4);
+    }
+#endif
+}
+
+TEST(Qwen3Gpu, Qwen3VlTextMatchesTransformersGolden) {
+    REQUIRE_GPU();
+#if CADMATE_HAVE_CUDA
+    // Qwen3-VL's language side on the GPU: MRoPE positions, image rows fed with the golden
+    // vision embeddings, DeepStack after the first layers; logits of every position against
+    // transformers (1e-4) and the 8 greedy tokens (decode positions = length + rope_delta).
+    // max_rows 7 cuts the prompts so image runs straddle chunks.
+    const std::string dir = model_test::source_path("tests/fixtures/qwen3vl-tiny");
+    ASSERT_TRUE(std::filesystem::exists(dir + "/golden.json")) << dir;
+    const model::Qwen3VLConfig cfg = model::load_qwen3vl_config(dir + "/config.json");
+    const model::Qwen3Weights w = model::load_qwen3_weights(model::Checkpoint(dir, cfg.text), "model.language_model.");
+    const auto j = nlohmann::json::parse(model::read_text_file(dir + "/golden.json"));
+    const int V = cfg.text.vocab_size, H = cfg.text.hidden_size;
+    for (const int max_rows : {2048, 7}) {
+        gpu::Qwen3GpuOptions opt;
+        opt.dtype = LmType::f32;
+        opt.page_size = 4;
+        opt.kv_tokens = 1024;
+        opt.max_rows = max_rows;
+        gpu::Qwen3Gpu lm(w, opt);
+        for (const auto& c : j["cases"]) {
+            const auto ids = c["input_ids"].get<std::vector<int>>();
+            const auto pos = c["position_ids"].get<std::vector<std::vector<int>>>();
+            const int delta = c["rope_delta"].get<int>();
+            std::vector<float> embeds, ds_by_image[2];
+            int layers = 0;
+            for (int im : c["images"].get<std::vector<int>>()) {
+                const auto& img = j["images"][static_cast<std::size_t>(im)];
+                for (const auto& row : img["embeds"])
+                    for (double x : row) embeds.push_back(static_cast<float>(x));
+                layers = static_cast<int>(img["deepstack"].size());
+                for (int l = 0; l < layers; ++l)
+                    for (const auto& row : img["deepstack"][static_cast<std::size_t>(l)])
+                        for (double x : row) ds_by_image[l].push_back(static_cast<float>(x));
+            }
+            std::vector<float> deepstack;  // [layers][rows][H]
+            for (int l = 0; l < layers; ++l) deepstack.insert(deepstack.end(), ds_by_image[l].begin(), ds_by_image[l].end());
+            const int s = lm.new_sequence();
+            std::vector<model::LmStep> steps;
+            std::vector<std::array<int, 3>> p3;
+            std::vector<int> rows, emb_steps;
+            for (std::size_t i = 0; i < ids.size(); ++i) {
+                steps.push_back({s, ids[i]});
+                p3.push_back({pos[0][i], pos[1][i], pos[2][i]});
+                rows.push_back(static_cast<int>(i));
+                if (ids[i] == cfg.image_token_id) emb_steps.push_back(static_cast<int>(i));
+            }
+            ASSERT_EQ(emb_steps.size() * static_cast<std::size_t>(H), embeds.size());
+            gpu::Qwen3Gpu::RowInputs in;
+            in.pos = p3;
+            in.embed_steps = emb_steps;
+            in.embeds = embeds.data();
+            in.deepstack_layers = emb_steps.empty() ? 0 : layers;
+            in.deepstack = deepstack.data();
+            const auto got = lm.forward_rows(steps, rows, in);
+            const auto want = c["logits"].get<std::vector<std::vector<double>>>();
+            for (std::size_t t = 0; t < ids.size(); ++t) {
+                double m = 0;
+                for (int v = 0; v < V; ++v) m = std::max(m, std::abs(got[t * V + v] - want[t][static_cast<std::size_t>(v)]));
+                EXPECT_LT(m, 1e-4) << "position " << t << " max_rows " << max_rows;
+            }
+            // Greedy: argmax of the last prompt row, then text steps at length + rope_delta.
+            std::vector<int> greedy;
+            const float* last = got.data() + (ids.size() - 1) * V;
+            int tok = static_cast<int>(std::max_element(last, last + V) - last);
+            for (int k = 0; k < 8; ++k) {
+                greedy.push_back(tok);
+                const int p = lm.length(s) + delta;
+                const std::vector<std::array<int, 3>> pp = {{p, p, p}};
+                gpu::Qwen3Gpu::RowInputs step_in;
+                step_in.pos = pp;
+                const std::vector<model::LmStep> st = {{s, tok}};
+                const auto lg = lm.forward_rows(st, std::vector<int>{0}, step_in);
+                tok = static_cast<int>(std::max_element(lg.begin(), lg.end()) - lg.begin());
+            }
+            EXPECT_EQ(greedy, c["greedy"].get<std::vector<int>>()) << "max_rows " << max_rows;
+            lm.release(s);
+        }
     }
 #endif
 }

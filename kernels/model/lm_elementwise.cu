@@ -1,5 +1,6 @@
 // Row-wise and element-wise kernels of the Qwen3 forward (see lm_kernels.hpp for shapes):
-// embedding gather, RMSNorm, SwiGLU, bias add, random/constant fills and fp32 -> T
+// embedding gather, row overwrite/add (Qwen3-VL's image rows and DeepStack), RMSNorm,
+// SwiGLU, bias add, random/constant fills and fp32 -> T
 // conversion. One block per row for the row kernels; grid-stride loops elsewhere.
 #include <cstdint>
 
@@ -47,6 +48,14 @@ __global__ void swiglu_kernel(const float* __restrict__ gu, int rows, int I, T* 
         const float g = gu[r * 2 * I + i], u = gu[r * 2 * I + I + i];
         out[k] = from_f32<T>(g / (1.0f + expf(-g)) * u);
     }
+}
+
+__global__ void set_rows_kernel(float* __restrict__ h, const int* __restrict__ rows_idx, const float* __restrict__ src,
+                                int H, bool add) {
+    const int i = blockIdx.x;
+    float* dst = h + static_cast<std::size_t>(rows_idx[i]) * H;
+    const float* s = src + static_cast<std::size_t>(i) * H;
+    for (int k = threadIdx.x; k < H; k += blockDim.x) dst[k] = add ? dst[k] + s[k] : s[k];
 }
 
 __global__ void add_bias_kernel(float* __restrict__ h, const float* __restrict__ b, int rows, int H) {
@@ -107,6 +116,12 @@ void lm_add_bias(float* h, const float* b, int rows, int H, void* stream) {
     if (n == 0) return;
     add_bias_kernel<<<grid_for(n, 256), 256, 0, as_stream(stream)>>>(h, b, rows, H);
     CADMATE_CUDA_CHECK_LAUNCH("add_bias_kernel");
+}
+
+void lm_set_rows(float* h, const int* rows_idx, const float* src, int n, int H, bool add, void* stream) {
+    if (n == 0) return;
+    set_rows_kernel<<<static_cast<unsigned>(n), kRowThreads, 0, as_stream(stream)>>>(h, rows_idx, src, H, add);
+    CADMATE_CUDA_CHECK_LAUNCH("set_rows_kernel");
 }
 
 void lm_fill_random(void* dst, LmType t, std::size_t n, float scale, std::uint64_t seed, void* stream) {

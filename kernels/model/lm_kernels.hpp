@@ -21,13 +21,19 @@ void lm_embed(const void* embed, LmType t, const int* tokens, int rows, int H, f
 void lm_rms_norm(const float* x, const int* rows_idx, int rows, int H, const float* w, float eps, void* y, LmType t,
                  void* stream);
 
-// Per row r (position pos[r]) of qkv [rows, (NH + 2 NKV) D] fp32 (+ bias [(NH + 2 NKV) D] if
-// not null): q heads and k heads RMS-normed over D with qn / kn, then NeoX RoPE (rotate_half,
-// angle pos * inv_freq[i mod D/2], fp32); q written to q [rows, NH D] fp32, k and v to the
-// cache slot slot[r]: cache [slots][NKV D] of type t (this layer's slice).
+// Per row r of qkv [rows, (NH + 2 NKV) D] fp32 (+ bias [(NH + 2 NKV) D] if not null): q heads
+// and k heads RMS-normed over D with qn / kn, then NeoX RoPE (rotate_half, fp32) with angle
+// p * inv_freq[j] for frequency j < D/2, p = pos[r * pos_stride + (axis ? axis[j] : 0)]:
+// plain RoPE is pos_stride 1 and no axis; Qwen3-VL's MRoPE is pos [rows][3] (t, h, w) and
+// axis [D/2] in {0, 1, 2} (model/qwen3/kernels.hpp mrope_axis). q written to q [rows, NH D]
+// fp32, k and v to the cache slot slot[r]: cache [slots][NKV D] of type t (this layer's slice).
 void lm_qk_norm_rope(const float* qkv, const float* bias, int rows, int NH, int NKV, int D, const float* qn,
-                     const float* kn, float eps, const int* pos, const float* inv_freq, const int* slot, void* k_cache,
-                     void* v_cache, LmType t, float* q, void* stream);
+                     const float* kn, float eps, const int* pos, int pos_stride, const int* axis, const float* inv_freq,
+                     const int* slot, void* k_cache, void* v_cache, LmType t, float* q, void* stream);
+
+// h[rows_idx[i], :] = src[i, :] (add: +=) for i < n; src [n, H] fp32. Qwen3-VL: image rows
+// take the vision embeddings instead of a token's; DeepStack adds features after a layer.
+void lm_set_rows(float* h, const int* rows_idx, const float* src, int n, int H, bool add, void* stream);
 
 // How lm_attention spreads a row's positions over blocks: splits = 1 is one block per
 // (row, kv head); splits > 1 cuts positions into chunks of split_len (blocks past a row's

@@ -5,7 +5,9 @@
 // heads [NH, NH + NKV) are key heads (normed with kn, rotated, written to k_cache[slot[r]])
 // whose value head is copied to v_cache[slot[r]] unchanged. The caches are [slots][NKV D] in
 // the storage type T. RoPE as transformers' rotate_half: x_i cos - x_{i+D/2} sin for the first
-// half, x_i cos + x_{i-D/2} sin for the second, angle = float(pos) * inv_freq[i mod D/2].
+// half, x_i cos + x_{i-D/2} sin for the second, angle = float(p) * inv_freq[j], j = i mod D/2,
+// p = pos[r * pos_stride + axis[j]] (Qwen3-VL's interleaved MRoPE: axis[j] picks the t, h or
+// w position of frequency j) or pos[r * pos_stride] without an axis table (plain RoPE).
 #include "kernels/common/cuda_check.cuh"
 #include "kernels/model/lm_kernels.hpp"
 #include "kernels/model/lm_type.cuh"
@@ -16,7 +18,8 @@ namespace {
 template <class T>
 __global__ void qk_norm_rope_kernel(const float* __restrict__ qkv, const float* __restrict__ bias, int NH, int NKV, int D,
                                     const float* __restrict__ qn, const float* __restrict__ kn, float eps,
-                                    const int* __restrict__ pos, const float* __restrict__ inv_freq,
+                                    const int* __restrict__ pos, int pos_stride, const int* __restrict__ axis,
+                                    const float* __restrict__ inv_freq,
                                     const int* __restrict__ slot, T* __restrict__ k_cache, T* __restrict__ v_cache,
                                     float* __restrict__ q) {
     extern __shared__ float xs[];  // D normed values
@@ -36,7 +39,8 @@ __global__ void qk_norm_rope_kernel(const float* __restrict__ qkv, const float* 
     __syncthreads();
     if (i >= D) return;
     const int half = D / 2, j = i < half ? i : i - half;
-    const float a = static_cast<float>(pos[r]) * inv_freq[j];
+    const int p = pos[static_cast<std::size_t>(r) * pos_stride + (axis ? axis[j] : 0)];
+    const float a = static_cast<float>(p) * inv_freq[j];
     const float c = cosf(a), s = sinf(a);
     const float y = i < half ? xs[i] * c - xs[i + half] * s : xs[i] * c + xs[i - half] * s;
     if (is_q) {
@@ -54,14 +58,14 @@ __global__ void qk_norm_rope_kernel(const float* __restrict__ qkv, const float* 
 }  // namespace
 
 void lm_qk_norm_rope(const float* qkv, const float* bias, int rows, int NH, int NKV, int D, const float* qn,
-                     const float* kn, float eps, const int* pos, const float* inv_freq, const int* slot, void* k_cache,
-                     void* v_cache, LmType t, float* q, void* stream) {
+                     const float* kn, float eps, const int* pos, int pos_stride, const int* axis, const float* inv_freq,
+                     const int* slot, void* k_cache, void* v_cache, LmType t, float* q, void* stream) {
     if (rows == 0) return;
     const int threads = (D + 31) / 32 * 32;
     const dim3 grid(static_cast<unsigned>(rows), static_cast<unsigned>(NH + NKV));
     const std::size_t shm = static_cast<std::size_t>(D) * sizeof(float);
     CADMATE_LM_DISPATCH(t, qk_norm_rope_kernel<T><<<grid, threads, shm, static_cast<cudaStream_t>(stream)>>>(
-                               qkv, bias, NH, NKV, D, qn, kn, eps, pos, inv_freq, slot, static_cast<T*>(k_cache),
+                               qkv, bias, NH, NKV, D, qn, kn, eps, pos, pos_stride, axis, inv_freq, slot, static_cast<T*>(k_cache),
                                static_cast<T*>(v_cache), q));
     CADMATE_CUDA_CHECK_LAUNCH("qk_norm_rope_kernel");
 }

@@ -81,6 +81,8 @@ struct Qwen3Gpu::Impl {
         event_kind.clear();
     }
     DeviceBuffer embed, lm_head, final_norm, inv_freq;
+    DeviceBuffer mrope_axis;  // [D/2] t/h/w axis of each rotary frequency (Qwen3-VL), empty for plain RoPE
+    int pos_stride() const { return mrope_axis.bytes() ? 3 : 1; }
     bool tied = false;
     std::vector<LayerBuffers> layers;
     DeviceBuffer k_cache, v_cache;  // [L][slots][NKV D] of T
@@ -88,6 +90,7 @@ struct Qwen3Gpu::Impl {
     std::int64_t slots = 0;
     // Per-call workspace (grown on demand).
     DeviceBuffer h, xn, qkv, q, att, gu, act, xo, logits, ints, greedy_tok, greedy_lp, kept, uni, scratch;
+    DeviceBuffer row_embeds;  // this chunk's embedding rows, then its DeepStack rows (fp32)
     std::size_t wbytes = 0;
 
     int QD() const { return c.num_attention_heads * c.head_dim; }
@@ -130,17 +133,23 @@ struct Qwen3Gpu::Impl {
 
     // Runs one chunk of rows (positions already reserved); the final norm and lm_head for
     // the chunk-local out rows. Returns the device logits [out.size()][V].
+    // `pos` has pos_stride() ints a row; `emb` the chunk's embedding / DeepStack rows.
+    struct ChunkEmbeds {
+        std::vector<int> rows;     // chunk-local rows whose input is an embedding
+        std::vector<float> data;   // [rows][H], then [layers][rows][H] of DeepStack
+        int layers = 0;
+    };
     float* run_chunk(const std::vector<int>& tokens, const std::vector<int>& pos, const std::vector<int>& slot,
                      const std::vector<int>& page_off, const std::vector<int>& len, const std::vector<int>& pages,
-                     const std::vector<int>& out) {
+                     const std::vector<int>& out, const ChunkEmbeds& emb) {
         const int R = static_cast<int>(tokens.size()), O = static_cast<int>(out.size());
         const int H = c.hidden_size, I = c.intermediate_size, NH = c.num_attention_heads, NKV = c.num_key_value_heads,
                   D = c.head_dim, V = c.vocab_size;
-        // Integer tables in one upload: tokens | pos | slot | page_off | len | out | pages.
+        // Integer tables in one upload: tokens | pos | slot | page_off | len | out | pages | embedding rows.
         std::vector<int> tab;
-        tab.reserve(sz(6, R) + pages.size());
-        for (const auto* v : {&tokens, &pos, &slot, &page_off, &len, &out}) tab.insert(tab.end(), v->begin(), v->end());
-        tab.insert(tab.end(), pages.begin(), pages.end());
+        tab.reserve(sz(8, R) + pages.size());
+        for (const auto* v : {&tokens, &pos, &slot, &page_off, &len, &out, &pages, &emb.rows})
+            tab.insert(tab.end(), v->begin(), v->end());
         // Headroom (a power of two): the page lists grow every page_size tokens, and a moved
         // table would invalidate the captured graphs that read it.
         std::size_t table_bytes = 4096;
@@ -157,15 +166,20 @@ struct Qwen3Gpu::Impl {
         act.reserve(sz(R, I) * tb());
         xo.reserve(std::max<std::size_t>(sz(O, H) * tb(), 16));
         logits.reserve(std::max<std::size_t>(sz(O, V) * 4, 16));
+        if (!emb.rows.empty()) {
+            row_embeds.reserve(emb.data.size() * 4);
+            row_embeds.upload(emb.data.data(), emb.data.size() * 4);
+        }
         const int max_len = R ? *std::max_element(len.begin(), len.end()) : 0;
         const bool small = R <= opt.gemv_max_rows && R <= kLmGemvMaxRows;
+        const int n_pages = static_cast<int>(pages.size());
         const LmAttentionSplit split =
             small ? lm_attention_split(R, NKV, max_len, sm_count, attn_work.as<float>(), attn_work.bytes() / 4, NH, D)
                   : LmAttentionSplit{};
 
-        if (!(small && opt.graphs) || profiling) {
+        if (!(small && opt.graphs) || profiling || !emb.rows.empty()) {  // embedding rows: prefill, not captured
             mark(kOther);  // the start
-            enqueue_chunk(R, O, split);
+            enqueue_chunk(R, O, split, n_pages, emb);
             collect_profile();
             return logits.as<float>();
         }
@@ -182,7 +196,7 @@ struct Qwen3Gpu::Impl {
             cudaGraph_t graph = nullptr;
             CADMATE_CUDA_CHECK(cudaStreamBeginCapture(stream, cudaStreamCaptureModeThreadLocal));
             try {
-                enqueue_chunk(R, O, split);
+                enqueue_chunk(R, O, split, n_pages, emb);
             } catch (...) {
                 cudaStreamEndCapture(stream, &graph);
                 if (graph) cudaGraphDestroy(graph);
@@ -202,15 +216,19 @@ struct Qwen3Gpu::Impl {
 
     // The chunk's kernels on `stream` (the row tables already in `ints`): the layer loop,
     // then the final norm and lm_head for the out rows.
-    void enqueue_chunk(int R, int O, const LmAttentionSplit& split) {
+    void enqueue_chunk(int R, int O, const LmAttentionSplit& split, int n_pages, const ChunkEmbeds& emb) {
         const int H = c.hidden_size, I = c.intermediate_size, NH = c.num_attention_heads, NKV = c.num_key_value_heads,
                   D = c.head_dim, V = c.vocab_size;
+        const int P = pos_stride();
         const int* d = ints.as<int>();
-        const int *d_tok = d, *d_pos = d + R, *d_slot = d + 2 * R, *d_off = d + 3 * R, *d_len = d + 4 * R,
-                  *d_out = d + 5 * R, *d_pages = d + 5 * R + O;
+        const int *d_tok = d, *d_pos = d + R, *d_slot = d + (1 + P) * R, *d_off = d + (2 + P) * R,
+                  *d_len = d + (3 + P) * R, *d_out = d + (4 + P) * R, *d_pages = d_out + O, *d_emb_rows = d_pages + n_pages;
+        const int n_emb = static_cast<int>(emb.rows.size());
         const float eps = static_cast<float>(c.rms_norm_eps);
+        const int* d_axis = mrope_axis.bytes() ? mrope_axis.as<int>() : nullptr;
 
         lm_embed(embed.data(), opt.dtype, d_tok, R, H, h.as<float>(), stream);
+        if (n_emb) lm_set_rows(h.as<float>(), d_emb_rows, row_embeds.as<float>(), n_emb, H, false, stream);
         for (int l = 0; l < c.num_hidden_layers; ++l) {
             LayerBuffers& L = layers[static_cast<std::size_t>(l)];
             lm_rms_norm(h.as<float>(), nullptr, R, H, L.in_norm.as<float>(), eps, xn.data(), opt.dtype, stream);
@@ -218,8 +236,8 @@ struct Qwen3Gpu::Impl {
             gemm(L.qkv.data(), xn.data(), qkv.as<float>(), QKV(), R, H, 0.0f);
             mark(kGemm);
             lm_qk_norm_rope(qkv.as<float>(), L.qkv_bias.bytes() ? L.qkv_bias.as<float>() : nullptr, R, NH, NKV, D,
-                            L.qn.as<float>(), L.kn.as<float>(), eps, d_pos, inv_freq.as<float>(), d_slot, k_layer(l),
-                            v_layer(l), opt.dtype, q.as<float>(), stream);
+                            L.qn.as<float>(), L.kn.as<float>(), eps, d_pos, P, d_axis, inv_freq.as<float>(), d_slot,
+                            k_layer(l), v_layer(l), opt.dtype, q.as<float>(), stream);
             mark(kOther);
             lm_attention(q.as<float>(), k_layer(l), v_layer(l), opt.dtype, d_pages, d_off, d_len, opt.page_size, R, NH,
                          NKV, D, att.data(), stream, split);
@@ -235,6 +253,9 @@ struct Qwen3Gpu::Impl {
             mark(kOther);
             gemm(L.down.data(), act.data(), h.as<float>(), H, R, I, 1.0f);
             mark(kGemm);
+            if (l < emb.layers)  // DeepStack: the image rows get layer l's visual features
+                lm_set_rows(h.as<float>(), d_emb_rows, row_embeds.as<float>() + sz(1 + l, n_emb) * H, n_emb, H, true,
+                            stream);
         }
         if (O > 0) {
             lm_rms_norm(h.as<float>(), d_out, O, H, final_norm.as<float>(), eps, xo.data(), opt.dtype, stream);
@@ -244,10 +265,27 @@ struct Qwen3Gpu::Impl {
         }
     }
 
+    void check_row_inputs(std::span<const model::LmStep> steps, const Qwen3Gpu::RowInputs& in) const {
+        if (!in.pos.empty() && in.pos.size() != steps.size())
+            throw model::ModelError("forward: " + std::to_string(in.pos.size()) + " rope positions for " +
+                                    std::to_string(steps.size()) + " steps");
+        for (std::size_t e = 0; e < in.embed_steps.size(); ++e) {
+            const int st = in.embed_steps[e];
+            if (st < 0 || st >= static_cast<int>(steps.size()) || (e > 0 && st <= in.embed_steps[e - 1]))
+                throw model::ModelError("forward: embedding rows must be increasing step indices");
+        }
+        if (!in.embed_steps.empty() && in.embeds == nullptr) throw model::ModelError("forward: embedding rows without data");
+        if (in.deepstack_layers < 0 || in.deepstack_layers > c.num_hidden_layers ||
+            (in.deepstack_layers > 0 && (in.deepstack == nullptr || in.embed_steps.empty())))
+            throw model::ModelError("forward: DeepStack needs 0..layers layers of data for the embedding rows");
+    }
+
     // Reserves positions for every step, then runs the steps in chunks of max_rows. `sink`
     // receives (first out index, count, device logits) per chunk.
     template <class Sink>
-    void forward(std::span<const model::LmStep> steps, std::span<const int> out_rows, Sink&& sink) {
+    void forward(std::span<const model::LmStep> steps, std::span<const int> out_rows, const Qwen3Gpu::RowInputs& in,
+                 Sink&& sink) {
+        check_row_inputs(steps, in);
         for (const model::LmStep& s : steps) {
             if (!book->alive(s.seq)) throw model::ModelError("forward: no live sequence " + std::to_string(s.seq));
             if (s.token < 0 || s.token >= c.vocab_size)
@@ -287,7 +325,10 @@ struct Qwen3Gpu::Impl {
                     pages.insert(pages.end(), p.begin(), p.end());
                 }
                 tokens.push_back(steps[i].token);
-                cpos.push_back(pos[i]);
+                if (in.pos.empty())
+                    for (int k = 0; k < pos_stride(); ++k) cpos.push_back(pos[i]);
+                else
+                    for (int k = 0; k < pos_stride(); ++k) cpos.push_back(in.pos[i][static_cast<std::size_t>(k)]);
                 cslot.push_back(slot[i]);
                 page_off.push_back(it->second);
                 len.push_back(pos[i] + 1);
@@ -295,7 +336,27 @@ struct Qwen3Gpu::Impl {
             const std::size_t first_out = next_out;
             while (next_out < sorted.size() && static_cast<std::size_t>(sorted[next_out]) < c1)
                 out.push_back(sorted[next_out++] - static_cast<int>(c0));
-            const float* lg = run_chunk(tokens, cpos, cslot, page_off, len, pages, out);
+            ChunkEmbeds emb;
+            const std::size_t H = static_cast<std::size_t>(c.hidden_size), n_all = in.embed_steps.size();
+            std::vector<std::size_t> picked;  // indices into in.embed_steps inside this chunk
+            for (std::size_t e = 0; e < n_all; ++e) {
+                const std::size_t st = static_cast<std::size_t>(in.embed_steps[e]);
+                if (st >= c0 && st < c1) {
+                    picked.push_back(e);
+                    emb.rows.push_back(static_cast<int>(st - c0));
+                }
+            }
+            if (!picked.empty()) {
+                emb.layers = in.deepstack_layers;
+                emb.data.reserve(picked.size() * H * static_cast<std::size_t>(1 + emb.layers));
+                for (std::size_t e : picked) emb.data.insert(emb.data.end(), in.embeds + e * H, in.embeds + (e + 1) * H);
+                for (int l = 0; l < emb.layers; ++l)
+                    for (std::size_t e : picked) {
+                        const float* src = in.deepstack + (static_cast<std::size_t>(l) * n_all + e) * H;
+                        emb.data.insert(emb.data.end(), src, src + H);
+                    }
+            }
+            const float* lg = run_chunk(tokens, cpos, cslot, page_off, len, pages, out, emb);
             sink(first_out, out.size(), lg);
         }
     }
@@ -352,6 +413,13 @@ std::unique_ptr<Qwen3Gpu::Impl> new_impl(const model::Qwen3Config& c, const Qwen
     m->attn_work = DeviceBuffer(lm_attention_work_floats(kLmGemvMaxRows, c.num_attention_heads, c.head_dim, 64) * 4);
     const std::vector<float> inv = model::cpu::rope_inv_freq(c.head_dim, c.rope_theta);
     m->inv_freq = DeviceBuffer::from(inv);
+    if (!c.mrope_section.empty()) {  // Qwen3-VL's text model: interleaved MRoPE
+        if (c.mrope_section.size() != 3) throw model::ModelError("CUDA Qwen3: mrope_section must have 3 entries");
+        const std::array<int, 3> sec = {c.mrope_section[0], c.mrope_section[1], c.mrope_section[2]};
+        std::vector<int> axis(static_cast<std::size_t>(c.head_dim / 2));
+        for (std::size_t j = 0; j < axis.size(); ++j) axis[j] = model::cpu::mrope_axis(static_cast<int>(j), sec);
+        m->mrope_axis = DeviceBuffer::from(axis);
+    }
     return m;
 }
 
@@ -463,6 +531,17 @@ int Qwen3Gpu::fork(int seq) {
 }
 
 std::vector<float> Qwen3Gpu::forward(std::span<const model::LmStep> steps, std::span<const int> out_rows) {
+    return forward_rows(steps, out_rows, RowInputs{});
+}
+
+bool Qwen3Gpu::forward_pick(std::span<const model::LmStep> steps, std::span<const int> out_rows,
+                            const model::SamplingParams& p, std::span<const double> uniforms,
+                            std::vector<model::SampledToken>* picked) {
+    return forward_pick_rows(steps, out_rows, p, uniforms, picked, RowInputs{});
+}
+
+std::vector<float> Qwen3Gpu::forward_rows(std::span<const model::LmStep> steps, std::span<const int> out_rows,
+                                          const RowInputs& in) {
     // Logits come back in out_rows' order; forward() runs them sorted.
     std::vector<int> order(out_rows.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
@@ -471,7 +550,7 @@ std::vector<float> Qwen3Gpu::forward(std::span<const model::LmStep> steps, std::
     for (std::size_t i = 0; i < order.size(); ++i) sorted[i] = out_rows[static_cast<std::size_t>(order[i])];
     const std::size_t V = static_cast<std::size_t>(impl_->c.vocab_size);
     std::vector<float> logits(out_rows.size() * V), chunk;
-    impl_->forward(steps, sorted, [&](std::size_t first, std::size_t n, const float* dev) {
+    impl_->forward(steps, sorted, in, [&](std::size_t first, std::size_t n, const float* dev) {
         chunk.resize(n * V);
         if (n) CADMATE_CUDA_CHECK(cudaMemcpy(chunk.data(), dev, n * V * sizeof(float), cudaMemcpyDeviceToHost));
         for (std::size_t k = 0; k < n; ++k)
@@ -480,9 +559,9 @@ std::vector<float> Qwen3Gpu::forward(std::span<const model::LmStep> steps, std::
     return logits;
 }
 
-bool Qwen3Gpu::forward_pick(std::span<const model::LmStep> steps, std::span<const int> out_rows,
-                            const model::SamplingParams& p, std::span<const double> uniforms,
-                            std::vector<model::SampledToken>* picked) {
+bool Qwen3Gpu::forward_pick_rows(std::span<const model::LmStep> steps, std::span<const int> out_rows,
+                                 const model::SamplingParams& p, std::span<const double> uniforms,
+                                 std::vector<model::SampledToken>* picked, const RowInputs& in) {
     Impl& m = *impl_;
     model::validate(p);
     if (!p.greedy && uniforms.size() != out_rows.size()) throw model::ModelError("forward_pick: one uniform per out row");
@@ -497,7 +576,7 @@ bool Qwen3Gpu::forward_pick(std::span<const model::LmStep> steps, std::span<cons
     }
     std::vector<int> tok;
     std::vector<float> lp, km;
-    m.forward(steps, out_rows, [&](std::size_t first, std::size_t n, const float* dev) {
+    m.forward(steps, out_rows, in, [&](std::size_t first, std::size_t n, const float* dev) {
         if (!n) return;
         if (p.greedy) {
             lm_argmax(dev, static_cast<int>(n), m.c.vocab_size, m.greedy_tok.as<int>(), m.greedy_lp.as<float>(), m.stream);

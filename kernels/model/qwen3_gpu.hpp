@@ -5,6 +5,7 @@
 // forks share the prompt's pages. See docs/model.md ("CUDA path").
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -43,6 +44,24 @@ public:
     bool picks_on_device() const override { return true; }
     bool forward_pick(std::span<const model::LmStep> steps, std::span<const int> out_rows, const model::SamplingParams& p,
                       std::span<const double> uniforms, std::vector<model::SampledToken>* picked) override;
+
+    // What Qwen3-VL's text model adds to a step (model/qwen3/qwen3_cpu.hpp ForwardRow and
+    // DeepstackInput are the CPU side): per step a rope position (t, h, w) (empty: the
+    // sequence position, all three equal); steps whose input is an embedding instead of the
+    // token's (host [embed_steps][H] fp32); DeepStack features added to those rows after
+    // each of the first deepstack_layers layers (host [layers][embed_steps][H]).
+    struct RowInputs {
+        std::span<const std::array<int, 3>> pos;
+        std::span<const int> embed_steps;  // increasing step indices
+        const float* embeds = nullptr;
+        int deepstack_layers = 0;
+        const float* deepstack = nullptr;
+    };
+    std::vector<float> forward_rows(std::span<const model::LmStep> steps, std::span<const int> out_rows,
+                                    const RowInputs& in);
+    bool forward_pick_rows(std::span<const model::LmStep> steps, std::span<const int> out_rows,
+                           const model::SamplingParams& p, std::span<const double> uniforms,
+                           std::vector<model::SampledToken>* picked, const RowInputs& in);
 
     std::size_t weight_bytes() const;  // bytes of every weight tensor read by one forward
     // Switches the small-chunk path at run time (benchmarks compare it with cuBLAS launches).
