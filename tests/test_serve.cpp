@@ -222,7 +222,12 @@ TEST(Serve, EmptyListsInEmptyListsOut) {
 
 TEST(Serve, BadRequestsGet400WithAReasonAndTheServerGoesOn) {
     const Inputs& in = inputs();
-    LiveServer srv(in.dataset, cadmate::BatchOptions{}, small_limits());
+    // A 64 KiB body limit, so the oversized body below (100 KB) fits the loopback socket
+    // buffers: the server answers 413 without reading it all, and a body larger than the
+    // buffers could make the client's write fail first (a flaky connection reset, not a 413).
+    cadmate::serve::ServeOptions limits = small_limits();
+    limits.max_body_bytes = 64 << 10;
+    LiveServer srv(in.dataset, cadmate::BatchOptions{}, limits);
     auto c = srv.client();
     const std::string id = in.dataset.assemblies.front().id;
     struct Case {
@@ -249,7 +254,7 @@ TEST(Serve, BadRequestsGet400WithAReasonAndTheServerGoesOn) {
         EXPECT_EQ(j["kind"], k.kind) << k.body;
         EXPECT_NE(j["error"].get<std::string>().find(k.says), std::string::npos) << j["error"] << " for " << k.body;
     }
-    // Over the item limit (500) and the body limit (1 MiB).
+    // Over the item limit (500) and the body limit (64 KiB).
     json many = {{"responses", json::array()}, {"assemblies", json::array()}};
     for (int i = 0; i < 501; ++i) {
         many["responses"].push_back("");
@@ -258,7 +263,7 @@ TEST(Serve, BadRequestsGet400WithAReasonAndTheServerGoesOn) {
     auto r = post_reward(c, many.dump());
     EXPECT_EQ(r.status, 400);
     EXPECT_EQ(r.json()["kind"], "too_many_items");
-    r = post_reward(c, R"({"responses": [")" + std::string(2 << 20, 'x') + R"("], "assemblies": [")" + id + "\"]}");
+    r = post_reward(c, R"({"responses": [")" + std::string(100000, 'x') + R"("], "assemblies": [")" + id + "\"]}");
     EXPECT_EQ(r.status, 413);
     EXPECT_EQ(r.json()["kind"], "too_large");
     // Still serving, with the right answer.

@@ -107,6 +107,7 @@ struct RewardServer::Impl {
         request_advantages(request, results, scoring.config);
         res.status = 200;
         res.set_content(dump(reward_response(request, results, scoring.collisions)), kJson);
+        metrics.request(path_label(req.path), 200);
     }
 
     void routes() {
@@ -127,13 +128,19 @@ struct RewardServer::Impl {
                                         {"collisions", scoring.collisions.on ? "on" : "off"},
                                         {"queued_rollouts", batcher.queued()}};
             res.set_content(dump(j), kJson);
+            metrics.request("/health", 200);
         });
         http.Get("/metrics", [this](const httplib::Request&, httplib::Response& res) {
             metrics.queue_depth(batcher.queued());
             res.set_content(metrics.prometheus_text(), "text/plain; version=0.0.4");
+            metrics.request("/metrics", 200);
         });
         // httplib's own refusals (413 over --max-body-bytes, 404, unparsable HTTP) get a reason too.
+        // It runs for every answer >= 400 before it is written, so the request is counted here:
+        // counted after writing (httplib's logger), a client could read /metrics before the
+        // count of the answer it already has. Answers < 400 are counted by their routes.
         http.set_error_handler(httplib::Server::HandlerWithResponse([this](const httplib::Request& req, httplib::Response& res) {
+            metrics.request(path_label(req.path), res.status);
             if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
             if (res.status == 413)
                 reply_error(res, 413, "too_large",
@@ -155,9 +162,6 @@ struct RewardServer::Impl {
             }
             spdlog::error("serve: {}", what);
             reply_error(res, 500, "internal", what);
-        });
-        http.set_logger([this](const httplib::Request& req, const httplib::Response& res) {
-            metrics.request(path_label(req.path), res.status);
         });
     }
 };
