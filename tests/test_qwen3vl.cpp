@@ -639,3 +639,150 @@ TEST(Qwen3VlGolden, EndToEndFromPixelValues) {
     EXPECT_EQ(checked, 2);
     std::printf("[ Qwen3-VL golden ] end to end from pixel_values: max |logit - transformers| = %.3g\n", worst);
 }
+
+// ------------------------------------- images appended to a live sequence (multi-turn)
+
+TEST(Qwen3VlGolden, SplitPrefillTakesTheSecondImageInTheSecondCall) {
+    REQUIRE_VL_FIXTURE();
+    // Golden case 0 (two images) fed as two calls split between the images, the second
+    // image queued only before the second call: every position's logits are still
+    // transformers' (so are the positions get_rope_index gives the whole prompt).
+    const Qwen3VLCpu vl(fixture_dir());
+    const int V = vl.config().text.vocab_size;
+    const json g = json::parse(read_text_file(fixture_dir() + "/golden.json"));
+    const std::vector<ImageFeatures> all = golden_images(g);
+    const auto& cs = g["cases"][0];
+    const auto ids = cs["input_ids"].get<std::vector<int>>();
+    const auto used = cs["images"].get<std::vector<int>>();
+    ASSERT_EQ(used.size(), 2u);
+    const auto want = cs["logits"].get<std::vector<std::vector<double>>>();
+    const std::size_t first_end = static_cast<std::size_t>(std::find(ids.begin(), ids.end(), 293) - ids.begin());
+    const std::size_t split = first_end + 2;  // after the first image's vision_end and one text token
+    ASSERT_LT(split, ids.size());
+    ASSERT_NE(ids[split - 1], 292);
+    ASSERT_NE(std::find(ids.begin() + static_cast<std::ptrdiff_t>(split), ids.end(), 292), ids.end());
+
+    Qwen3VLCpuLm lm(vl);
+    const int s = lm.new_sequence();
+    const auto steps = [&](std::size_t b, std::size_t e) {
+        std::vector<LmStep> st;
+        for (std::size_t i = b; i < e; ++i) st.push_back({s, ids[i]});
+        return st;
+    };
+    const auto rows = [](std::size_t n) {
+        std::vector<int> r(n);
+        for (std::size_t i = 0; i < n; ++i) r[i] = static_cast<int>(i);
+        return r;
+    };
+    lm.queue_images(s, std::vector<ImageFeatures>{all.at(static_cast<std::size_t>(used[0]))});
+    std::vector<float> got = lm.forward(steps(0, split), rows(split));
+    EXPECT_EQ(lm.queued_images(s), 0u);
+    // The second part names an image nobody queued yet: an error that feeds nothing.
+    EXPECT_THROW(lm.forward(steps(split, ids.size()), rows(ids.size() - split)), ModelError);
+    EXPECT_EQ(lm.length(s), static_cast<int>(split));
+    lm.queue_images(s, std::vector<ImageFeatures>{all.at(static_cast<std::size_t>(used[1]))});
+    const std::vector<float> second = lm.forward(steps(split, ids.size()), rows(ids.size() - split));
+    got.insert(got.end(), second.begin(), second.end());
+    EXPECT_EQ(lm.queued_images(s), 0u);
+    EXPECT_EQ(lm.rope_delta(s), cs["rope_delta"].get<int>());
+    double worst = 0;
+    for (std::size_t t = 0; t < ids.size(); ++t) {
+        double m = 0;
+        for (int v = 0; v < V; ++v)
+            m = std::max(m, std::abs(double(got[t * V + static_cast<std::size_t>(v)]) - want[t][static_cast<std::size_t>(v)]));
+        EXPECT_LT(m, 1e-4) << "position " << t;
+        worst = std::max(worst, m);
+    }
+    std::printf("[ Qwen3-VL golden ] split prefill: max |logit - transformers| = %.3g\n", worst);
+}
+
+TEST(Qwen3VlGolden, PrefillDecodeAppendWithImageMatchesOnePrefill) {
+    REQUIRE_VL_FIXTURE();
+    // A conversation: prompt with image A, two decoded tokens, then (a later turn) text with
+    // image B appended to the live sequence, fed to it and to a fork made while B was
+    // queued. One prefill of the whole conversation (positions by mrope_positions over all
+    // of it, which the golden test ties to get_rope_index) is the reference for every row.
+    const Qwen3VLCpu vl(fixture_dir());
+    const int V = vl.config().text.vocab_size;
+    const json g = json::parse(read_text_file(fixture_dir() + "/golden.json"));
+    const std::vector<ImageFeatures> all = golden_images(g);
+    const ImageFeatures& a = all.at(0);
+    const ImageFeatures& b = all.at(1);  // grid (1, 4, 6): h != w, so a wrong axis shows
+    const std::vector<int> prompt = vl.expand_prompt(std::vector<int>{5, 17, 290, 42, 7}, std::vector<GridThw>{a.grid});
+    const std::vector<int> decoded{11, 12};
+    const std::vector<int> turn = vl.expand_prompt(std::vector<int>{8, 292, 290, 293, 9, 250, 3}, std::vector<GridThw>{b.grid});
+    std::vector<int> whole = prompt;
+    whole.insert(whole.end(), decoded.begin(), decoded.end());
+    whole.insert(whole.end(), turn.begin(), turn.end());
+    VlSequence ref = vl.new_sequence();
+    const std::vector<float> want = vl.prefill(ref, whole, std::vector<ImageFeatures>{a, b}, true);
+    const VisionTokenIds tok = vl.vision_tokens();
+    EXPECT_EQ(ref.rope_delta, mrope_positions(whole, std::vector<GridThw>{a.grid, b.grid}, tok).rope_delta);
+
+    Qwen3VLCpuLm lm(vl);
+    const int s = lm.new_sequence();
+    lm.queue_images(s, std::vector<ImageFeatures>{a});
+    std::vector<LmStep> steps;
+    std::vector<int> rows;
+    for (const int id : prompt) {
+        rows.push_back(static_cast<int>(steps.size()));
+        steps.push_back({s, id});
+    }
+    std::vector<float> got = lm.forward(steps, rows);
+    for (const int id : decoded) {
+        const LmStep st{s, id};
+        const std::vector<float> lg = lm.forward(std::span<const LmStep>(&st, 1), std::vector<int>{0});
+        got.insert(got.end(), lg.begin(), lg.end());
+    }
+    const auto feats = std::make_shared<const ImageFeatures>(b);
+    lm.queue_images(s, std::vector<std::shared_ptr<const ImageFeatures>>{feats});
+    const int f = lm.fork(s);
+    EXPECT_EQ(lm.rope_delta(f), lm.rope_delta(s));
+    EXPECT_EQ(lm.queued_images(f), 1u);
+    EXPECT_EQ(feats.use_count(), 3);  // ours, s's, f's: shared, not copied
+    steps.clear();
+    rows.clear();
+    for (const int seq : {s, f})
+        for (const int id : turn) {
+            rows.push_back(static_cast<int>(steps.size()));
+            steps.push_back({seq, id});
+        }
+    const std::vector<float> both = lm.forward(steps, rows);
+    EXPECT_EQ(lm.queued_images(s), 0u);
+    EXPECT_EQ(lm.queued_images(f), 0u);
+    EXPECT_EQ(feats.use_count(), 1);  // each consumed its own reference once
+    EXPECT_EQ(lm.rope_delta(s), ref.rope_delta);
+    EXPECT_EQ(lm.rope_delta(f), ref.rope_delta);
+    const std::size_t T = turn.size(), head = prompt.size() + decoded.size();
+    ASSERT_EQ(both.size(), 2 * T * V);
+    for (int copy = 0; copy < 2; ++copy) {
+        std::vector<float> seq = got;
+        seq.insert(seq.end(), both.begin() + static_cast<std::ptrdiff_t>(copy * T * V),
+                   both.begin() + static_cast<std::ptrdiff_t>((copy + 1) * T * V));
+        ASSERT_EQ(seq.size(), want.size());
+        for (std::size_t t = 0; t < whole.size(); ++t) {
+            double m = 0;
+            for (int v = 0; v < V; ++v) {
+                const std::size_t k = t * V + static_cast<std::size_t>(v);
+                m = std::max(m, std::abs(double(seq[k]) - double(want[k])));
+            }
+            EXPECT_LT(m, 1e-5) << (copy ? "fork" : "sequence") << " row " << t << (t >= head ? " (appended turn)" : "");
+        }
+    }
+    // A generated image token (one decode step, no run around it) is text, not an image.
+    const LmStep stray{s, tok.image};
+    VlSequence* r = &ref;
+    const std::vector<float> stray_want = vl.decode(std::span<VlSequence* const>(&r, 1), std::span<const int>(&tok.image, 1));
+    EXPECT_LT(max_abs(lm.forward(std::span<const LmStep>(&stray, 1), std::vector<int>{0}), stray_want), 1e-5);
+    // A run whose length is not the queued image's: refused, the image stays queued.
+    lm.queue_images(f, std::vector<ImageFeatures>{a});
+    const std::vector<int> wrong = vl.expand_prompt(std::vector<int>{290}, std::vector<GridThw>{b.grid});
+    std::vector<LmStep> bad;
+    for (const int id : wrong) bad.push_back({f, id});
+    const int len = lm.length(f);
+    EXPECT_THROW(lm.forward(bad, std::vector<int>{0}), ModelError);
+    EXPECT_EQ(lm.length(f), len);
+    EXPECT_EQ(lm.queued_images(f), 1u);
+    lm.release(f);
+    lm.release(s);
+}

@@ -1,8 +1,9 @@
 // `cadmate rollout --model DIR --dataset D --samples K --out rollouts.jsonl`: K multi-turn
-// cot conversations per assembly (Fig. 11) with a Qwen3 checkpoint, the engine executing
-// every turn's selection and giving the model the new state (host/rollout/). Writes SPEC 9
-// lines that `cadmate reward` scores unchanged; --score also scores them here with the
-// reward engine (the same code and flags as `cadmate reward`). docs/rollout.md.
+// cot conversations per assembly (Fig. 11) with a Qwen3 or Qwen3-VL checkpoint, the engine
+// executing every turn's selection and giving the model the new state (host/rollout/):
+// as poses (text mode) or, with Qwen3-VL, as rendered views (vision mode, its default).
+// Writes SPEC 9 lines that `cadmate reward` scores unchanged; --score also scores them here
+// with the reward engine (the same code and flags as `cadmate reward`). docs/rollout.md.
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -18,6 +19,9 @@
 #include "model/checkpoint/read_text.hpp"
 #include "model/common/model_error.hpp"
 #include "model/generate/message.hpp"
+#include "model/vision/vision_weights.hpp"
+#include "model/vl/qwen3vl_cpu.hpp"
+#include "model/vl/vl_message_encoder.hpp"
 #include "report/rewards_writer.hpp"
 #include "rollout/rendered_views.hpp"
 #include "rollout/rollout_line.hpp"
@@ -62,8 +66,6 @@ std::string usage_error(const RolloutArgs& a, const CLI::App& app) {
     if (!(a.top_p > 0 && a.top_p <= 1)) return "--top-p must be in (0, 1]";
     if (a.top_k < 0) return "--top-k must be >= 0";
     if (a.batch < 0) return "--batch must be >= 0 (0: every assembly at once)";
-    if (a.mode == "vision" && (a.size < 32 || a.size % 32 != 0 || a.size > 4096))
-        return "--size must be a multiple of 32 in [32, 4096]";
     if (!a.score)
         for (const auto& f : kScoreOnly)
             if (app.count(f) > 0) return f + " needs --score";
@@ -103,13 +105,72 @@ int score_lines(const RolloutArgs& a, const Dataset& ds, const std::string& line
     return kExitOk;
 }
 
-int run_rollout(const RolloutArgs& a, const CLI::App& app) {
-    if (const std::string e = usage_error(a, app); !e.empty()) {
+// The model the loop runs and the encoder of its inputs: a Qwen3 checkpoint on the device
+// --device picks (text only), or a Qwen3-VL one on the CPU (its text decoder always, the
+// vision encoder and preprocessor_config.json in vision mode).
+struct RolloutModel {
+    LoadedLm text;
+    std::unique_ptr<model::Qwen3VLCpu> vl;
+    std::unique_ptr<model::Qwen3VLCpuLm> vl_lm;
+    std::unique_ptr<model::Qwen3VLVisionCpu> vision;
+    std::unique_ptr<model::MessageEncoder> encoder;
+    model::CausalLm* lm = nullptr;
+    std::string detail;
+};
+
+RolloutModel load_model(const RolloutArgs& a, bool vl, const model::BpeTokenizer& tok, const std::string& tok_path) {
+    RolloutModel m;
+    if (!vl) {
+        m.text = load_lm(a.model, a.scoring.device, a.dtype);
+        m.lm = m.text.lm.get();
+        m.detail = m.text.detail;
+        m.encoder = std::make_unique<model::TextEncoder>(tok);
+        return m;
+    }
+    m.vl = std::make_unique<model::Qwen3VLCpu>(a.model);
+    m.vl_lm = std::make_unique<model::Qwen3VLCpuLm>(*m.vl);
+    m.lm = m.vl_lm.get();
+    m.detail = "cpu (fp32, Qwen3-VL)";
+    if (a.mode != "vision") {
+        m.encoder = std::make_unique<model::TextEncoder>(tok);  // text positions only
+        return m;
+    }
+    const model::Qwen3VLConfig& c = m.vl->config();
+    m.vision = std::make_unique<model::Qwen3VLVisionCpu>(
+        model::load_vision_weights(model::Checkpoint(a.model, c.text), c.vision));
+    const model::ImageProcessorConfig pre =
+        model::load_image_processor_config(a.model + "/preprocessor_config.json");
+    m.encoder = std::make_unique<model::Qwen3VLMessageEncoder>(tok, c, *m.vision, pre, *m.vl_lm, tok_path);
+    return m;
+}
+
+// Vision mode's image side: a multiple of 32 (the renderer, and the Qwen3-VL patch grid of
+// 16-pixel patches merged 2 x 2) and of the checkpoint's own patch * merge, so the
+// preprocessor never resizes a view. Empty when fine.
+std::string size_error(const RolloutArgs& a) {
+    if (a.size < 32 || a.size % 32 != 0 || a.size > 4096) return "--size must be a multiple of 32 in [32, 4096]";
+    const model::Qwen3VLConfig c = model::load_qwen3vl_config(a.model + "/config.json");
+    const int factor = c.vision.patch_size * c.vision.spatial_merge_size;
+    if (factor > 0 && a.size % factor != 0)
+        return "--size must be a multiple of the checkpoint's patch_size * spatial_merge_size (" + std::to_string(factor) + ")";
+    return "";
+}
+
+int run_rollout(const RolloutArgs& given, const CLI::App& app) {
+    if (const std::string e = usage_error(given, app); !e.empty()) {
         spdlog::error("{}", e);
         return kExitUsage;
     }
+    RolloutArgs a = given;
     std::string arch;
     const bool vl = is_vl_checkpoint(a.model, arch);
+    if (app.count("--mode") == 0 && vl) {
+#if CADMATE_HAVE_RENDER
+        a.mode = "vision";  // a Qwen3-VL checkpoint sees the states as images
+#else
+        spdlog::warn("rollout: {} is {}, but this build has no renderer: text mode", a.model, arch);
+#endif
+    }
     if (a.mode == "vision") {
 #if !CADMATE_HAVE_RENDER
         spdlog::error("--mode vision: this build has no renderer (-DCADMATE_RENDER=OFF)");
@@ -119,9 +180,14 @@ int run_rollout(const RolloutArgs& a, const CLI::App& app) {
             spdlog::error("--mode vision needs a Qwen3-VL checkpoint; {} is {}", a.model, arch);
             return kExitUsage;
         }
-        // The images go through a model::MessageEncoder (model/generate/message.hpp) over
-        // the Qwen3-VL forward: issue 11's model side, not in this build yet.
-        spdlog::error("--mode vision: {} is {}, whose model is not wired into this build yet", a.model, arch);
+        if (const std::string e = size_error(a); !e.empty()) {
+            spdlog::error("{}", e);
+            return kExitUsage;
+        }
+    }
+    if (vl && a.scoring.device == "cuda") {
+        spdlog::error("--device cuda: {} is {}: the CUDA Qwen3-VL path is not built yet (--device cpu runs it)", a.model,
+                      arch);
         return kExitFailure;
     }
     std::unique_ptr<rollout::StateViews> views;  // vision mode: the images of every state
@@ -158,8 +224,10 @@ int run_rollout(const RolloutArgs& a, const CLI::App& app) {
     }
 
     const auto t_load = std::chrono::steady_clock::now();
-    const LoadedLm loaded = load_lm(a.model, a.scoring.device, a.dtype);
-    const auto tok = model::BpeTokenizer::from_file(a.tokenizer.empty() ? a.model + "/tokenizer.json" : a.tokenizer);
+    const std::string tok_path = a.tokenizer.empty() ? a.model + "/tokenizer.json" : a.tokenizer;
+    const auto tok = model::BpeTokenizer::from_file(tok_path);
+    RolloutModel loaded = load_model(a, vl, tok, tok_path);
+    if (vl && a.scoring.device == "auto") spdlog::info("rollout: {} runs on the CPU (no CUDA Qwen3-VL path yet)", arch);
     spdlog::info("rollout: model loaded in {:.1f} s (device {}), {} assemblies x {} samples, {} mode",
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count(), loaded.detail,
                  chosen.size(), a.samples, a.mode);
@@ -177,7 +245,6 @@ int run_rollout(const RolloutArgs& a, const CLI::App& app) {
     ro.generate.stop_ids = loaded.lm->config().eos_token_ids;
     if (const auto id = tok.token_id("<|endoftext|>")) ro.generate.stop_ids.push_back(*id);
     ro.generate.stop_strings = a.stop;
-    model::TextEncoder encoder(tok);
 
     const size_t per_batch = a.batch > 0 ? size_t(a.batch) : std::max<size_t>(chosen.size(), 1);
     const size_t batches = (chosen.size() + per_batch - 1) / per_batch;
@@ -193,7 +260,7 @@ int run_rollout(const RolloutArgs& a, const CLI::App& app) {
                          p.seconds > 0 ? double(p.new_tokens) / p.seconds : 0.0);
         };
         rollout::RolloutStats st;
-        const auto convs = rollout::run_rollouts(*loaded.lm, encoder, tok, part, ro, &st);
+        const auto convs = rollout::run_rollouts(*loaded.lm, *loaded.encoder, tok, part, ro, &st);
         for (const auto& c : convs) {
             const std::string l = rollout::rollout_line(c, a.input_ids).dump() + "\n";
             out << l;
@@ -219,7 +286,7 @@ int run_rollout(const RolloutArgs& a, const CLI::App& app) {
 
 Runner add_rollout(CLI::App& app) {
     auto a = std::make_shared<RolloutArgs>();
-    app.add_option("--model", a->model, "Hugging Face checkpoint directory (Qwen3ForCausalLM)")->required();
+    app.add_option("--model", a->model, "Hugging Face checkpoint directory (Qwen3ForCausalLM or Qwen3VLForConditionalGeneration)")->required();
     app.add_option("--dataset", a->dataset, "dataset root (SPEC 2)")->required();
     app.add_option("--out", a->out, "rollouts JSONL to write (SPEC 9, mode cot)")->required();
     app.add_option("--tokenizer", a->tokenizer, "tokenizer.json (default: DIR/tokenizer.json)");
@@ -234,8 +301,9 @@ Runner add_rollout(CLI::App& app) {
     app.add_option("--seed", a->seed, "seed; a conversation's stream is (seed, assembly id, sample)")->capture_default_str();
     app.add_option("--dtype", a->dtype, "CUDA weights: auto|fp32|bf16")->capture_default_str()
         ->check(CLI::IsMember({"auto", "fp32", "bf16"}));
-    app.add_option("--mode", a->mode, "text: states as poses | vision: states as images (Qwen3-VL)")
-        ->capture_default_str()->check(CLI::IsMember({"text", "vision"}));
+    app.add_option("--mode", a->mode,
+                   "text: states as poses | vision: states as images (Qwen3-VL; its default with a Qwen3-VL checkpoint)")
+        ->check(CLI::IsMember({"text", "vision"}));
     app.add_option("--size", a->size, "vision: image side in pixels (a multiple of 32)")->capture_default_str();
     app.add_option("--assemblies", a->assemblies, "only these assembly ids (comma-separated)")->delimiter(',');
     app.add_option("--batch", a->batch, "assemblies whose conversations run together (0: all)")->capture_default_str();

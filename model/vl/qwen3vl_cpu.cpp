@@ -17,13 +17,6 @@ Qwen3Weights load_text_weights(const std::string& dir, const Qwen3VLConfig& c) {
     return load_qwen3_weights(ckpt, nested ? "model.language_model." : "model.");
 }
 
-int count_image_runs(std::span<const int> ids, int image) {
-    int n = 0;
-    for (std::size_t i = 0; i < ids.size(); ++i)
-        if (ids[i] == image && (i == 0 || ids[i - 1] != image)) ++n;
-    return n;
-}
-
 }  // namespace
 
 std::vector<ImageFeatures> split_vision_output(const VisionOutput& out, std::span<const GridThw> grids, int merge) {
@@ -175,24 +168,24 @@ std::vector<float> Qwen3VLCpu::decode(std::span<VlSequence* const> seqs, std::sp
 }
 
 int Qwen3VLCpuLm::new_sequence() {
-    seqs_.emplace(next_, model_.new_sequence());
+    seqs_.emplace(next_, Entry{model_.new_sequence(), {}});
     return next_++;
 }
 
-VlSequence& Qwen3VLCpuLm::seq(int id) {
+Qwen3VLCpuLm::Entry& Qwen3VLCpuLm::entry(int id) {
     const auto it = seqs_.find(id);
     if (it == seqs_.end()) throw ModelError("no live sequence " + std::to_string(id));
     return it->second;
 }
 
-const VlSequence& Qwen3VLCpuLm::seq(int id) const {
+const Qwen3VLCpuLm::Entry& Qwen3VLCpuLm::entry(int id) const {
     const auto it = seqs_.find(id);
     if (it == seqs_.end()) throw ModelError("no live sequence " + std::to_string(id));
     return it->second;
 }
 
 int Qwen3VLCpuLm::fork(int id) {
-    VlSequence copy = seq(id);
+    Entry copy = entry(id);  // KV cache, rope delta, and the pending images' pointers
     seqs_.emplace(next_, std::move(copy));
     return next_++;
 }
@@ -201,39 +194,88 @@ void Qwen3VLCpuLm::release(int id) {
     if (seqs_.erase(id) == 0) throw ModelError("no live sequence " + std::to_string(id));
 }
 
-int Qwen3VLCpuLm::length(int id) const { return seq(id).cache.length(); }
-int Qwen3VLCpuLm::rope_delta(int id) const { return seq(id).rope_delta; }
+int Qwen3VLCpuLm::length(int id) const { return entry(id).seq.cache.length(); }
+int Qwen3VLCpuLm::rope_delta(int id) const { return entry(id).seq.rope_delta; }
+
+void Qwen3VLCpuLm::queue_images(int seq, std::vector<std::shared_ptr<const ImageFeatures>> images) {
+    Entry& e = entry(seq);
+    for (auto& im : images) {
+        if (!im) throw ModelError("queue_images: sequence " + std::to_string(seq) + ": a null image");
+        e.pending.push_back(std::move(im));
+    }
+}
+
+void Qwen3VLCpuLm::queue_images(int seq, std::vector<ImageFeatures> images) {
+    std::vector<std::shared_ptr<const ImageFeatures>> shared;
+    for (auto& im : images) shared.push_back(std::make_shared<const ImageFeatures>(std::move(im)));
+    queue_images(seq, std::move(shared));
+}
+
+std::size_t Qwen3VLCpuLm::queued_images(int seq) const { return entry(seq).pending.size(); }
 
 void Qwen3VLCpuLm::queue_images(std::vector<ImageFeatures> images) {
-    for (auto& im : images) queue_.push_back(std::move(im));
+    for (auto& im : images) queue_.push_back(std::make_shared<const ImageFeatures>(std::move(im)));
 }
 
 std::vector<float> Qwen3VLCpuLm::forward(std::span<const LmStep> steps, std::span<const int> out_rows) {
     if (steps.empty() && out_rows.empty()) return {};  // as Qwen3CpuLm
+    const VisionTokenIds tok = model_.vision_tokens();
     std::vector<int> ids(steps.size());
     for (std::size_t i = 0; i < steps.size(); ++i) ids[i] = steps[i].token;
+    // Each sequence's steps become text chunks and one chunk per image run (vision_start,
+    // image tokens, vision_end) holding its image, in order: Qwen3VLCpu::forward then gives
+    // every image run mrope positions from the sequence's next text position and text after
+    // it the position after the image's largest, exactly a scan over the whole history.
     std::vector<Qwen3VLCpu::Chunk> chunks;
-    std::map<int, bool> started;  // sequences that already took a chunk in this call
-    std::size_t taken = 0;        // queued images the chunks use
+    std::map<int, std::size_t> own;  // images each sequence's own queue gives this call
+    std::map<int, bool> started;     // sequences that already took a chunk in this call
+    std::size_t shared = 0;          // images the shared queue gives
     for (std::size_t i = 0; i < steps.size();) {
+        const int sid = steps[i].seq;
         std::size_t j = i;
-        while (j < steps.size() && steps[j].seq == steps[i].seq) ++j;
-        VlSequence& s = seq(steps[i].seq);
-        Qwen3VLCpu::Chunk ch{&s, std::span<const int>(ids).subspan(i, j - i), {}};
-        // A fresh sequence's first chunk is its prompt: its image runs take queued images.
-        if (s.cache.length() == 0 && !started[steps[i].seq]) {
-            const int n = count_image_runs(ch.ids, model_.config().image_token_id);
-            if (taken + static_cast<std::size_t>(n) > queue_.size())
-                throw ModelError("forward: the prompts hold " + std::to_string(taken + static_cast<std::size_t>(n)) +
-                                 " images, " + std::to_string(queue_.size()) + " are queued");
-            for (int k = 0; k < n; ++k) ch.images.push_back(&queue_[taken++]);
+        while (j < steps.size() && steps[j].seq == sid) ++j;
+        Entry& e = entry(sid);
+        const bool fresh = e.seq.cache.length() == 0 && !started[sid];
+        started[sid] = true;
+        const auto piece = [&](std::size_t b, std::size_t end, const ImageFeatures* im) {
+            Qwen3VLCpu::Chunk ch{&e.seq, std::span<const int>(ids).subspan(b, end - b), {}};
+            if (im) ch.images.push_back(im);
+            chunks.push_back(std::move(ch));
+        };
+        std::size_t text_from = i;
+        for (std::size_t k = i + 1; k < j;) {
+            if (ids[k] != tok.image || ids[k - 1] != tok.vision_start) {
+                ++k;
+                continue;
+            }
+            std::size_t r = k;
+            while (r < j && ids[r] == tok.image) ++r;
+            if (r >= j || ids[r] != tok.vision_end) {  // not a whole image run: text
+                k = r;
+                continue;
+            }
+            const ImageFeatures* im = nullptr;
+            std::size_t& o = own[sid];
+            if (o < e.pending.size()) im = e.pending[o++].get();
+            else if (fresh && shared < queue_.size()) im = queue_[shared++].get();
+            else
+                throw ModelError("forward: sequence " + std::to_string(sid) + ": the image run at its token " +
+                                 std::to_string(e.seq.cache.length() + static_cast<int>(k - i)) +
+                                 " has no image queued (" + std::to_string(e.pending.size()) + " queued for it)");
+            if (k - 1 > text_from) piece(text_from, k - 1, nullptr);
+            piece(k - 1, r + 1, im);
+            text_from = r + 1;
+            k = r + 1;
         }
-        started[steps[i].seq] = true;
-        chunks.push_back(std::move(ch));
+        if (text_from < j) piece(text_from, j, nullptr);
         i = j;
     }
     std::vector<float> logits = model_.forward(chunks, out_rows);
-    queue_.erase(queue_.begin(), queue_.begin() + static_cast<std::ptrdiff_t>(taken));
+    for (const auto& [sid, n] : own) {
+        auto& p = entry(sid).pending;
+        p.erase(p.begin(), p.begin() + static_cast<std::ptrdiff_t>(n));
+    }
+    queue_.erase(queue_.begin(), queue_.begin() + static_cast<std::ptrdiff_t>(shared));
     return logits;
 }
 
