@@ -7,7 +7,7 @@
 #   scripts/device-check.sh tests bench         # any list of stages, in that order
 #   stages: env tests sanitize bench eval sweep reward (= all), cputests (the whole suite; not in all),
 #   model (issue 8: bench_qwen3_gpu + transformers' generate; LM_SHAPE/LM_PROMPT/LM_NEW/LM_PROMPTS/
-#   LM_SAMPLES, LM_TIMEOUT/HF_TIMEOUT), benchgpu (issue 6: `cadmate bench` GPU and 16-core rows)
+#   LM_SAMPLES, LM_TIMEOUT/HF_TIMEOUT), vision (issue 11: bench_vision_gpu, VIS_TIMEOUT), benchgpu (issue 6: `cadmate bench` GPU and 16-core rows)
 # Sizes of the sweep stages (environment): SWEEP_COUNT assemblies x SWEEP_PER rollouts
 # (default 250 x 8), REWARD_ASSEMBLIES x 8 rollouts on the GPU (default 2), the CPU on
 # REWARD_CPU_ASSEMBLIES x 8 of the same (default 1), REWARD_TRIANGLES a part (default 2000).
@@ -57,7 +57,7 @@ if [ -f .device/real.tar.xz ]; then
   mkdir -p "$D/real" && tar -C "$D/real" -xJf .device/real.tar.xz && export CADMATE_REAL_DATA="$D/real"
 fi
 # (CLI tests run the build machine's binary path: not here.)
-GPU_FILTER='*Gpu*:*Cuda*:-*Cli*'
+GPU_FILTER="${GPU_FILTER:-*Gpu*:*Cuda*:-*Cli*}"
 # Tests that read fixtures from the tree find them here, not at the build machine's path.
 export CADMATE_SOURCE_DIR="$PWD"
 # The sanitizers run the small GPU tests: racecheck is far too slow for the big batch.
@@ -144,6 +144,16 @@ for k in ("batch1_tokens_per_s", "batch_decode_tokens_per_s", "batch_end_to_end_
         fig["ratio_to_hf_" + k] = ours[k] / hf[k]
 print(json.dumps(fig))
 PY
+}
+
+# Issue 11: the CUDA vision encoder at Qwen3-VL-4B's vision shape (bench_vision_gpu).
+stage_vision() {
+  local J="$OUT/vision.jsonl"
+  : > "$J"
+  say "--- bench_vision_gpu"
+  timeout "${VIS_TIMEOUT:-90}" "$BIN/bench_vision_gpu" >> "$J" 2>> "$LOG" || STATUS=1
+  tail -1 "$J" | tee -a "$LOG"
+  python3 -c "import json,sys; r=[json.loads(l) for l in open(sys.argv[1]) if l.startswith('{')]; print(json.dumps({'vision_' + k: v for k, v in (r[-1] if r else {}).items()}))" "$J" >> "$FIG_LINES"
 }
 
 # Issue 6's GPU rows: `cadmate bench` on the inputs bench/run_baselines.sh uses (same flags
