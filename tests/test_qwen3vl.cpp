@@ -20,7 +20,7 @@
 #include "model/generate/generate.hpp"
 #include "model/qwen3/kernels.hpp"
 #include "model/vl/mrope_positions.hpp"
-#include "model/vl/qwen3vl_cpu.hpp"
+#include "model/vl/qwen3vl_lm.hpp"
 #include "model_test_util.hpp"
 
 using namespace cadmate::model;

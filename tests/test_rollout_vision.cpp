@@ -20,7 +20,7 @@
 #include "model/generate/cot_prompt.hpp"
 #include "model/tokenizer/byte_level.hpp"
 #include "model/vision/vision_weights.hpp"
-#include "model/vl/qwen3vl_cpu.hpp"
+#include "model/vl/qwen3vl_lm.hpp"
 #include "model/vl/vl_message_encoder.hpp"
 #include "model_test_util.hpp"
 

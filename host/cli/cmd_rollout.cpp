@@ -20,7 +20,7 @@
 #include "model/common/model_error.hpp"
 #include "model/generate/message.hpp"
 #include "model/vision/vision_weights.hpp"
-#include "model/vl/qwen3vl_cpu.hpp"
+#include "model/vl/qwen3vl_lm.hpp"
 #include "model/vl/vl_message_encoder.hpp"
 #include "report/rewards_writer.hpp"
 #include "rollout/rendered_views.hpp"

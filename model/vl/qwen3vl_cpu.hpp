@@ -11,29 +11,15 @@
 //      between vision_start / vision_end), then expand_prompt(ids, grids) (or
 //      expand_image_placeholders): each image becomes N = t*h*w/merge^2 image tokens.
 //   3. Either call prefill(seq, ids, images) and decode(...) here, or wrap the model in a
-//      Qwen3VLCpuLm (the CausalLm) and queue the images there (below).
-//
-// Qwen3VLCpuLm: every image run fed to a sequence (vision_start, image tokens, vision_end,
-// all in one forward chunk of that sequence) takes the next image queued for the sequence
-// (queue_images(seq, ...): what the rollout's message encoder does before the loop feeds
-// the ids), in whichever chunk it comes: a fresh prompt or ids appended to a live sequence
-// (a later turn's user message). Text continues at the sequence's next text position
-// (previous largest position + 1), an image's grid is offset by the text position before
-// it: the positions are get_rope_index's over the whole conversation. Image tokens outside
-// such a run (a generated token, one decode step) are text, as in transformers' generate.
-// generate() opens its sequences itself: queue_images(images) without a sequence is for
-// them (a fresh sequence's first chunk takes the shared queue once its own is used up).
+//      Qwen3VLCpuLm (model/vl/qwen3vl_lm.hpp, the CausalLm) and queue the images there.
 #pragma once
 
-#include <deque>
 #include <map>
-#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "model/checkpoint/qwen3vl_config.hpp"
-#include "model/qwen3/causal_lm.hpp"
 #include "model/qwen3/qwen3_cpu.hpp"
 #include "model/vision/vision_encoder_cpu.hpp"
 #include "model/vl/mrope_positions.hpp"
@@ -95,52 +81,6 @@ private:
     Qwen3VLCpu(const std::string& dir, Qwen3VLConfig config);
     Qwen3VLConfig config_;  // before text_: the loader reads it
     Qwen3Cpu text_;
-};
-
-// Where a Qwen3-VL CausalLm takes the image features of the next image runs fed to a
-// sequence (the message encoder's side of model/generate/message.hpp).
-class ImageFeatureQueue {
-public:
-    virtual ~ImageFeatureQueue() = default;
-    // Images for sequence `seq`'s next image runs, in order.
-    virtual void queue_images(int seq, std::vector<std::shared_ptr<const ImageFeatures>> images) = 0;
-};
-
-// Qwen3VLCpu behind the CausalLm interface (see the top of this file).
-class Qwen3VLCpuLm final : public CausalLm, public ImageFeatureQueue {
-public:
-    explicit Qwen3VLCpuLm(const Qwen3VLCpu& model) : model_(model) {}
-    const Qwen3VLCpu& model() const { return model_; }
-    const Qwen3Config& config() const override { return model_.config().text; }
-    const char* device() const override { return "cpu"; }
-    int new_sequence() override;
-    // The copy keeps the rope delta and the images still queued for the parent (the same
-    // features, shared, not copied): each of the two consumes them when fed their runs.
-    int fork(int seq) override;
-    void release(int seq) override;
-    int length(int seq) const override;
-    int rope_delta(int seq) const;
-    void queue_images(int seq, std::vector<std::shared_ptr<const ImageFeatures>> images) override;
-    void queue_images(int seq, std::vector<ImageFeatures> images);
-    std::size_t queued_images(int seq) const;
-    // For generate(): images for the next fresh sequences' prompts, in order.
-    void queue_images(std::vector<ImageFeatures> images);
-    std::size_t queued_images() const { return queue_.size(); }
-    // A chunk's image runs with no image queued for them is a ModelError; nothing is
-    // consumed or fed when forward throws.
-    std::vector<float> forward(std::span<const LmStep> steps, std::span<const int> out_rows) override;
-
-private:
-    struct Entry {
-        VlSequence seq;
-        std::deque<std::shared_ptr<const ImageFeatures>> pending;
-    };
-    Entry& entry(int id);
-    const Entry& entry(int id) const;
-    const Qwen3VLCpu& model_;
-    std::map<int, Entry> seqs_;
-    std::deque<std::shared_ptr<const ImageFeatures>> queue_;  // fresh prompts (generate)
-    int next_ = 0;
 };
 
 }  // namespace cadmate::model

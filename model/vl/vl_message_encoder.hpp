@@ -17,7 +17,7 @@
 #include "model/vision/vision_config.hpp"
 #include "model/vision/vision_encoder_cpu.hpp"
 #include "model/vl/mrope_positions.hpp"
-#include "model/vl/qwen3vl_cpu.hpp"
+#include "model/vl/qwen3vl_lm.hpp"
 
 namespace cadmate::model {
 
