@@ -25,11 +25,13 @@
 #include <numeric>
 #include <set>
 #include "model_test_util.hpp"
+#include "vl_test_util.hpp"
 
 #if CADMATE_HAVE_CUDA
 #include "kernels/common/device_buffer.hpp"
 #include "kernels/model/lm_kernels.hpp"
 #include "kernels/model/qwen3_gpu.hpp"
+#include "kernels/model/qwen3vl_gpu_backend.hpp"
 #endif
 
 using namespace cadmate;
@@ -685,5 +687,42 @@ TEST(Qwen3Gpu, Qwen3VlTextMatchesTransformersGolden) {
             lm.release(s);
         }
     }
+#endif
+}
+
+TEST(Qwen3Gpu, Qwen3VlCausalLmOnTheGpuGeneratesTheGoldenTokens) {
+    REQUIRE_GPU();
+#if CADMATE_HAVE_CUDA
+    // The device-agnostic Qwen3-VL CausalLm (the same row plan as the CPU) on the CUDA
+    // decoder: golden images queued, greedy generation with picks on the device equals
+    // transformers' tokens; two forks of one prompt decode alike.
+    const std::string dir = vl_test::fixture_dir();
+    ASSERT_TRUE(std::filesystem::exists(dir + "/golden.json")) << dir;
+    const model::Qwen3VLConfig cfg = model::load_qwen3vl_config(dir + "/config.json");
+    const model::Qwen3Weights w = model::load_qwen3_weights(model::Checkpoint(dir, cfg.text), "model.language_model.");
+    const auto g = nlohmann::json::parse(model::read_text_file(dir + "/golden.json"));
+    const auto all = vl_test::golden_images(g);
+    gpu::Qwen3GpuOptions opt;
+    opt.dtype = LmType::f32;
+    opt.page_size = 4;
+    opt.kv_tokens = 1024;
+    gpu::Qwen3Gpu text(w, opt);
+    gpu::Qwen3GpuVlBackend backend(text);
+    model::Qwen3VLLm lm(cfg, backend);
+    EXPECT_STREQ(lm.device(), "cuda");
+    for (const auto& cs : g["cases"]) {
+        const auto ids = cs["input_ids"].get<std::vector<int>>();
+        std::vector<model::ImageFeatures> images;
+        for (const int i : cs["images"].get<std::vector<int>>()) images.push_back(all.at(static_cast<std::size_t>(i)));
+        lm.queue_images(images);
+        model::GenerateOptions o;
+        o.max_new = static_cast<int>(cs["greedy"].size());
+        o.sampling.greedy = true;
+        const auto gen = model::generate(lm, nullptr, ids, 2, o);
+        EXPECT_EQ(gen[0].ids, cs["greedy"].get<std::vector<int>>());
+        EXPECT_EQ(gen[1].ids, gen[0].ids);
+        EXPECT_EQ(lm.queued_images(), 0u);
+    }
+    EXPECT_EQ(text.free_kv_pages(), 1024 / 4);  // every sequence released
 #endif
 }

@@ -22,6 +22,7 @@
 #include "model/vl/mrope_positions.hpp"
 #include "model/vl/qwen3vl_lm.hpp"
 #include "model_test_util.hpp"
+#include "vl_test_util.hpp"
 
 using namespace cadmate::model;
 using nlohmann::json;
@@ -504,27 +505,9 @@ TEST(Qwen3VlForward, GenerateRunsOnTheCausalLm) {
 
 namespace {
 
-std::string fixture_dir() { return cadmate::model_test::source_path("tests/fixtures/qwen3vl-tiny"); }
-
-std::vector<float> floats2d(const json& a) {
-    std::vector<float> out;
-    for (const auto& row : a)
-        for (const auto& x : row) out.push_back(x.get<float>());
-    return out;
-}
-
-std::vector<ImageFeatures> golden_images(const json& g) {
-    std::vector<ImageFeatures> out;
-    for (const auto& im : g["images"]) {
-        ImageFeatures f;
-        const auto thw = im["grid_thw"].get<std::vector<int>>();
-        f.grid = {thw.at(0), thw.at(1), thw.at(2)};
-        f.embeds = floats2d(im["embeds"]);
-        for (const auto& d : im["deepstack"]) f.deepstack.push_back(floats2d(d));
-        out.push_back(std::move(f));
-    }
-    return out;
-}
+using cadmate::vl_test::fixture_dir;
+using cadmate::vl_test::floats2d;
+using cadmate::vl_test::golden_images;
 
 }  // namespace
 

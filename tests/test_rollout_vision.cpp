@@ -23,6 +23,7 @@
 #include "model/vl/qwen3vl_lm.hpp"
 #include "model/vl/vl_message_encoder.hpp"
 #include "model_test_util.hpp"
+#include "vl_test_util.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -68,12 +69,7 @@ std::shared_ptr<const model::RgbImage> fixture_image0() {
     return im;
 }
 
-std::vector<float> floats2d(const json& a) {
-    std::vector<float> out;
-    for (const auto& row : a)
-        for (const auto& x : row) out.push_back(x.get<float>());
-    return out;
-}
+using cadmate::vl_test::floats2d;
 
 double max_abs(const std::vector<float>& a, const std::vector<float>& b) {
     EXPECT_EQ(a.size(), b.size());
