@@ -14,6 +14,7 @@
 
 #include "cli_runner.hpp"
 #include "data/dataset_io.hpp"
+#include "device/device_select.hpp"
 #include "model/checkpoint/checkpoint.hpp"
 #include "model/checkpoint/read_text.hpp"
 #include "model/common/model_error.hpp"
@@ -298,11 +299,11 @@ TEST(RolloutCli, Qwen3VlTextModeAndRefusedFlags) {
     for (const auto& in : lines[0]["input_ids"]) EXPECT_TRUE(image_runs(in.get<std::vector<int>>()).empty());
     const std::string second = vl_tokenizer().decode(lines[0]["input_ids"][1].get<std::vector<int>>());
     EXPECT_NE(second.find("Current 6-DoF pose:"), std::string::npos) << second;
-    // Sizes off the 32-pixel grid are usage errors; the CUDA path and a tokenizer whose
-    // special ids disagree with config.json are runtime errors.
+    // Sizes off the 32-pixel grid are usage errors; --device cuda without a GPU and a
+    // tokenizer whose special ids disagree with config.json are runtime errors.
     EXPECT_EQ(run_cli(base + " --tokenizer " + tok + " --mode vision --size 48").status, 2);
     EXPECT_EQ(run_cli(base + " --tokenizer " + tok + " --mode vision --size 100").status, 2);
-    EXPECT_EQ(run_cli(base + " --tokenizer " + tok + " --device cuda").status, 1);
+    if (cadmate::cuda_gpus() == 0) EXPECT_EQ(run_cli(base + " --tokenizer " + tok + " --device cuda").status, 1);
 #if CADMATE_HAVE_RENDER
     const std::string bad_tok = (dir / "bad.json").string();
     model_test::write_file(bad_tok, vl_tokenizer_json(289));

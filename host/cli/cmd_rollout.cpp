@@ -106,12 +106,11 @@ int score_lines(const RolloutArgs& a, const Dataset& ds, const std::string& line
 }
 
 // The model the loop runs and the encoder of its inputs: a Qwen3 checkpoint on the device
-// --device picks (text only), or a Qwen3-VL one on the CPU (its text decoder always, the
-// vision encoder and preprocessor_config.json in vision mode).
+// --device picks (text only), or a Qwen3-VL one whose language side runs there too (the
+// vision encoder, in vision mode, on the CPU for now, with preprocessor_config.json).
 struct RolloutModel {
     LoadedLm text;
-    std::unique_ptr<model::Qwen3VLCpu> vl;
-    std::unique_ptr<model::Qwen3VLCpuLm> vl_lm;
+    LoadedVlLm vl;
     std::unique_ptr<model::Qwen3VLVisionCpu> vision;
     std::unique_ptr<model::MessageEncoder> encoder;
     model::CausalLm* lm = nullptr;
@@ -127,20 +126,19 @@ RolloutModel load_model(const RolloutArgs& a, bool vl, const model::BpeTokenizer
         m.encoder = std::make_unique<model::TextEncoder>(tok);
         return m;
     }
-    m.vl = std::make_unique<model::Qwen3VLCpu>(a.model);
-    m.vl_lm = std::make_unique<model::Qwen3VLCpuLm>(*m.vl);
-    m.lm = m.vl_lm.get();
-    m.detail = "cpu (fp32, Qwen3-VL)";
+    m.vl = load_vl_lm(a.model, a.scoring.device, a.dtype);
+    m.lm = m.vl.lm.get();
+    m.detail = m.vl.detail;
     if (a.mode != "vision") {
         m.encoder = std::make_unique<model::TextEncoder>(tok);  // text positions only
         return m;
     }
-    const model::Qwen3VLConfig& c = m.vl->config();
+    const model::Qwen3VLConfig& c = m.vl.config;
     m.vision = std::make_unique<model::Qwen3VLVisionCpu>(
         model::load_vision_weights(model::Checkpoint(a.model, c.text), c.vision));
     const model::ImageProcessorConfig pre =
         model::load_image_processor_config(a.model + "/preprocessor_config.json");
-    m.encoder = std::make_unique<model::Qwen3VLMessageEncoder>(tok, c, *m.vision, pre, *m.vl_lm, tok_path);
+    m.encoder = std::make_unique<model::Qwen3VLMessageEncoder>(tok, c, *m.vision, pre, *m.vl.lm, tok_path);
     return m;
 }
 
@@ -185,11 +183,6 @@ int run_rollout(const RolloutArgs& given, const CLI::App& app) {
             return kExitUsage;
         }
     }
-    if (vl && a.scoring.device == "cuda") {
-        spdlog::error("--device cuda: {} is {}: the CUDA Qwen3-VL path is not built yet (--device cpu runs it)", a.model,
-                      arch);
-        return kExitFailure;
-    }
     std::unique_ptr<rollout::StateViews> views;  // vision mode: the images of every state
 #if CADMATE_HAVE_RENDER
     if (a.mode == "vision") {
@@ -227,7 +220,6 @@ int run_rollout(const RolloutArgs& given, const CLI::App& app) {
     const std::string tok_path = a.tokenizer.empty() ? a.model + "/tokenizer.json" : a.tokenizer;
     const auto tok = model::BpeTokenizer::from_file(tok_path);
     RolloutModel loaded = load_model(a, vl, tok, tok_path);
-    if (vl && a.scoring.device == "auto") spdlog::info("rollout: {} runs on the CPU (no CUDA Qwen3-VL path yet)", arch);
     spdlog::info("rollout: model loaded in {:.1f} s (device {}), {} assemblies x {} samples, {} mode",
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count(), loaded.detail,
                  chosen.size(), a.samples, a.mode);

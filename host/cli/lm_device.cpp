@@ -8,13 +8,56 @@
 
 #if CADMATE_HAVE_CUDA
 #include "kernels/model/qwen3_gpu.hpp"
+#include "kernels/model/qwen3vl_gpu_backend.hpp"
 #endif
 
 namespace cadmate::cli {
 
-LoadedLm load_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag) {
+namespace {
+
+void check_dtype(const std::string& dtype_flag) {
     if (dtype_flag != "auto" && dtype_flag != "fp32" && dtype_flag != "bf16")
         throw std::invalid_argument("--dtype must be auto, fp32 or bf16, not '" + dtype_flag + "'");
+}
+
+}  // namespace
+
+LoadedVlLm load_vl_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag) {
+    check_dtype(dtype_flag);
+    const DeviceChoice dev = select_device(device_flag);
+    LoadedVlLm out;
+    out.config = model::load_qwen3vl_config(dir + "/config.json");
+    if (dev.device == Device::Cpu) {
+        out.cpu = std::make_unique<model::Qwen3VLCpu>(dir, out.config);
+        out.backend = std::make_unique<model::Qwen3CpuVlBackend>(out.cpu->text());
+        out.lm = std::make_unique<model::Qwen3VLLm>(out.config, *out.backend);
+        out.detail = "cpu (fp32, Qwen3-VL)";
+        return out;
+    }
+#if CADMATE_HAVE_CUDA
+    const model::Qwen3Weights w = model::load_qwen3vl_text_weights(dir, out.config);
+    // auto: fp32 when the checkpoint's embedding is stored in fp32 (the golden fixtures), else bf16.
+    const model::Checkpoint ckpt(dir, out.config.text);
+    const bool nested = ckpt.has("model.language_model.embed_tokens.weight");
+    bool fp32 = dtype_flag == "fp32";
+    if (dtype_flag == "auto")
+        fp32 = ckpt.tensor(nested ? "model.language_model.embed_tokens.weight" : "model.embed_tokens.weight").dtype ==
+               model::DType::F32;
+    gpu::Qwen3GpuOptions opt;
+    opt.dtype = fp32 ? gpu::LmType::f32 : gpu::LmType::bf16;
+    auto text = std::make_unique<gpu::Qwen3Gpu>(w, opt);
+    out.backend = std::make_unique<gpu::Qwen3GpuVlBackend>(*text);
+    out.gpu_text = std::move(text);
+    out.lm = std::make_unique<model::Qwen3VLLm>(out.config, *out.backend);
+    out.detail = dev.detail + (fp32 ? ", fp32, Qwen3-VL" : ", bf16, Qwen3-VL");
+    return out;
+#else
+    throw DeviceUnavailable("--device cuda: this build has no CUDA kernels");
+#endif
+}
+
+LoadedLm load_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag) {
+    check_dtype(dtype_flag);
     const DeviceChoice dev = select_device(device_flag);
     const model::Checkpoint ckpt(dir);
     LoadedLm out;

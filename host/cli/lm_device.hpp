@@ -7,6 +7,7 @@
 #include <string>
 
 #include "model/qwen3/causal_lm.hpp"
+#include "model/vl/qwen3vl_lm.hpp"
 
 namespace cadmate::cli {
 
@@ -18,5 +19,17 @@ struct LoadedLm {
 
 // Throws DeviceUnavailable / std::invalid_argument for a bad flag, ModelError for a bad checkpoint.
 LoadedLm load_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag);
+
+// A Qwen3-VL checkpoint's language side on that device: the CPU decoder, or the CUDA one
+// (same --dtype rule), behind the device-agnostic Qwen3VLLm (images queued to it).
+struct LoadedVlLm {
+    model::Qwen3VLConfig config;
+    std::unique_ptr<model::CausalLm> gpu_text;         // the CUDA decoder (when it runs); destroyed last
+    std::unique_ptr<model::Qwen3VLCpu> cpu;            // the CPU decoder (when it runs)
+    std::unique_ptr<model::VlTextBackend> backend;
+    std::unique_ptr<model::Qwen3VLLm> lm;              // what generation calls
+    std::string detail;
+};
+LoadedVlLm load_vl_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag);
 
 }  // namespace cadmate::cli

@@ -9,17 +9,13 @@
 
 namespace cadmate::model {
 
-namespace {
-
-Qwen3Weights load_text_weights(const std::string& dir, const Qwen3VLConfig& c) {
+Qwen3Weights load_qwen3vl_text_weights(const std::string& dir, const Qwen3VLConfig& c) {
     const Checkpoint ckpt(dir, c.text);
     // transformers writes model.language_model.*; checkpoints from before the Qwen2-VL
     // refactor put the decoder at model.*.
     const bool nested = ckpt.has("model.language_model.embed_tokens.weight") || !ckpt.has("model.embed_tokens.weight");
     return load_qwen3_weights(ckpt, nested ? "model.language_model." : "model.");
 }
-
-}  // namespace
 
 std::vector<ImageFeatures> split_vision_output(const VisionOutput& out, std::span<const GridThw> grids, int merge) {
     const std::size_t H = static_cast<std::size_t>(out.out_hidden);
@@ -58,7 +54,7 @@ Qwen3VLCpu::Qwen3VLCpu(Qwen3VLConfig config, Qwen3Weights text) : config_(std::m
 Qwen3VLCpu::Qwen3VLCpu(const std::string& dir) : Qwen3VLCpu(dir, load_qwen3vl_config(dir + "/config.json")) {}
 
 Qwen3VLCpu::Qwen3VLCpu(const std::string& dir, Qwen3VLConfig config)
-    : config_(std::move(config)), text_(load_text_weights(dir, config_)) {}
+    : config_(std::move(config)), text_(load_qwen3vl_text_weights(dir, config_)) {}
 
 VisionTokenIds Qwen3VLCpu::vision_tokens() const { return vision_token_ids(config_); }
 

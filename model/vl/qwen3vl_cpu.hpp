@@ -26,6 +26,10 @@
 
 namespace cadmate::model {
 
+// The text tensors of a Qwen3-VL checkpoint directory (model.language_model.*, or the older
+// model.* layout, and lm_head.weight) with the config's text shapes.
+Qwen3Weights load_qwen3vl_text_weights(const std::string& dir, const Qwen3VLConfig& c);
+
 // One image's vision-encoder output.
 struct ImageFeatures {
     GridThw grid;
@@ -77,8 +81,10 @@ public:
     // One text token for each of several distinct sequences; logits [B][vocab].
     std::vector<float> decode(std::span<VlSequence* const> seqs, std::span<const int> tokens) const;
 
-private:
+    // The same with the config already parsed.
     Qwen3VLCpu(const std::string& dir, Qwen3VLConfig config);
+
+private:
     Qwen3VLConfig config_;  // before text_: the loader reads it
     Qwen3Cpu text_;
 };
