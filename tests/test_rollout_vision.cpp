@@ -120,7 +120,7 @@ std::vector<int> image_runs(const std::vector<int>& ids) {
 
 TEST(Qwen3VlEncoder, ImagesBecomeVisionRunsWithTheGoldenFeatures) {
     REQUIRE_VL_FIXTURE();
-    const Fixture fx;
+    Fixture fx;
     const model::BpeTokenizer tok = vl_tokenizer();
     RecordingQueue q;
     model::Qwen3VLMessageEncoder enc(tok, fx.vl.config(), fx.vision, fx.pre, q, "vl tokenizer");
@@ -178,7 +178,7 @@ TEST(Qwen3VlEncoder, ImagesBecomeVisionRunsWithTheGoldenFeatures) {
 
 TEST(Qwen3VlEncoder, SpecialTokensAndBadInputsAreErrors) {
     REQUIRE_VL_FIXTURE();
-    const Fixture fx;
+    Fixture fx;
     RecordingQueue q;
     const auto error_of = [&](const model::BpeTokenizer& tok) -> std::string {
         try {

@@ -22,6 +22,9 @@
 #include "model/vision/vision_weights.hpp"
 #include "model/vl/qwen3vl_lm.hpp"
 #include "model/vl/vl_message_encoder.hpp"
+#if CADMATE_HAVE_CUDA
+#include "kernels/vision/vision_gpu.hpp"
+#endif
 #include "report/rewards_writer.hpp"
 #include "rollout/rendered_views.hpp"
 #include "rollout/rollout_line.hpp"
@@ -106,12 +109,12 @@ int score_lines(const RolloutArgs& a, const Dataset& ds, const std::string& line
 }
 
 // The model the loop runs and the encoder of its inputs: a Qwen3 checkpoint on the device
-// --device picks (text only), or a Qwen3-VL one whose language side runs there too (the
-// vision encoder, in vision mode, on the CPU for now, with preprocessor_config.json).
+// --device picks (text only), or a Qwen3-VL one whose language side and (in vision mode,
+// with preprocessor_config.json) vision encoder run there too.
 struct RolloutModel {
     LoadedLm text;
     LoadedVlLm vl;
-    std::unique_ptr<model::Qwen3VLVisionCpu> vision;
+    std::unique_ptr<model::VisionEncoder> vision;
     std::unique_ptr<model::MessageEncoder> encoder;
     model::CausalLm* lm = nullptr;
     std::string detail;
@@ -134,8 +137,12 @@ RolloutModel load_model(const RolloutArgs& a, bool vl, const model::BpeTokenizer
         return m;
     }
     const model::Qwen3VLConfig& c = m.vl.config;
-    m.vision = std::make_unique<model::Qwen3VLVisionCpu>(
-        model::load_vision_weights(model::Checkpoint(a.model, c.text), c.vision));
+    model::Qwen3VLVisionWeights vw = model::load_vision_weights(model::Checkpoint(a.model, c.text), c.vision);
+#if CADMATE_HAVE_CUDA
+    if (m.vl.cuda)  // the vision encoder on the same GPU, in the decoder's precision
+        m.vision = std::make_unique<gpu::Qwen3VLVisionGpu>(vw, m.vl.fp32 ? gpu::LmType::f32 : gpu::LmType::bf16);
+#endif
+    if (!m.vision) m.vision = std::make_unique<model::Qwen3VLVisionCpu>(std::move(vw));
     const model::ImageProcessorConfig pre =
         model::load_image_processor_config(a.model + "/preprocessor_config.json");
     m.encoder = std::make_unique<model::Qwen3VLMessageEncoder>(tok, c, *m.vision, pre, *m.vl.lm, tok_path);

@@ -50,6 +50,8 @@ LoadedVlLm load_vl_lm(const std::string& dir, const std::string& device_flag, co
     out.gpu_text = std::move(text);
     out.lm = std::make_unique<model::Qwen3VLLm>(out.config, *out.backend);
     out.detail = dev.detail + (fp32 ? ", fp32, Qwen3-VL" : ", bf16, Qwen3-VL");
+    out.cuda = true;
+    out.fp32 = fp32;
     return out;
 #else
     throw DeviceUnavailable("--device cuda: this build has no CUDA kernels");

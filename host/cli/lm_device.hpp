@@ -29,6 +29,7 @@ struct LoadedVlLm {
     std::unique_ptr<model::VlTextBackend> backend;
     std::unique_ptr<model::Qwen3VLLm> lm;              // what generation calls
     std::string detail;
+    bool cuda = false, fp32 = true;  // where the decoder runs, in which precision
 };
 LoadedVlLm load_vl_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag);
 

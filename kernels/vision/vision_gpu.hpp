@@ -30,7 +30,7 @@ struct VisionDeviceOutput {
     int tokens() const;
 };
 
-class Qwen3VLVisionGpu {
+class Qwen3VLVisionGpu final : public model::VisionEncoder {
 public:
     // ModelError for weights whose sizes do not match their config (the CPU encoder's checks)
     // or a head_dim the attention kernel does not take (a multiple of 4 up to 256);
@@ -51,6 +51,10 @@ public:
     // wrong length): pixel_values [sum of t*h*w][patch_dim] fp32, several images concatenated
     // in grid order. The outputs are copied back to the host.
     model::VisionOutput forward(std::span<const float> pixel_values, std::span<const model::GridThw> grids);
+    const model::Qwen3VLVisionConfig& vision_config() const override { return config(); }
+    model::VisionOutput encode(std::span<const float> pixel_values, std::span<const model::GridThw> grids) override {
+        return forward(pixel_values, grids);
+    }
     // The same forward, outputs left on the device (see VisionDeviceOutput).
     VisionDeviceOutput forward_device(std::span<const float> pixel_values, std::span<const model::GridThw> grids);
 

@@ -16,23 +16,21 @@
 #include <span>
 #include <vector>
 
+#include "model/vision/vision_encoder.hpp"
 #include "model/vision/vision_weights.hpp"
 
 namespace cadmate::model {
 
-struct VisionOutput {
-    int out_hidden = 0;
-    std::vector<float> embeds;                  // [tokens][out_hidden], images in order
-    std::vector<std::vector<float>> deepstack;  // [k][tokens][out_hidden], k in block order
-    std::vector<int> tokens_per_image;          // t * h * w / merge^2 each
-    int tokens() const;
-};
 
-class Qwen3VLVisionCpu {
+class Qwen3VLVisionCpu final : public VisionEncoder {
 public:
     explicit Qwen3VLVisionCpu(Qwen3VLVisionWeights weights);
 
     const Qwen3VLVisionConfig& config() const { return w_.config; }
+    const Qwen3VLVisionConfig& vision_config() const override { return w_.config; }
+    VisionOutput encode(std::span<const float> pixel_values, std::span<const GridThw> grids) override {
+        return forward(pixel_values, grids);
+    }
 
     // pixel_values: [sum of t*h*w][patch_dim] as image_preprocess writes them (several
     // images concatenated in grid order). ModelError for a grid that is empty or not a

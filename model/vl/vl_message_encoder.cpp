@@ -37,11 +37,11 @@ VisionTokenIds checked_vision_tokens(const BpeTokenizer& tokenizer, const Qwen3V
 }
 
 Qwen3VLMessageEncoder::Qwen3VLMessageEncoder(const BpeTokenizer& tokenizer, const Qwen3VLConfig& config,
-                                             const Qwen3VLVisionCpu& vision, const ImageProcessorConfig& preprocessor,
+                                             VisionEncoder& vision, const ImageProcessorConfig& preprocessor,
                                              ImageFeatureQueue& lm, const std::string& tokenizer_label)
     : tokenizer_(tokenizer), vision_(vision), pre_(preprocessor), lm_(lm),
       tok_(checked_vision_tokens(tokenizer, config, tokenizer_label)) {
-    const Qwen3VLVisionConfig& v = vision.config();
+    const Qwen3VLVisionConfig& v = vision.vision_config();
     const auto same = [](const char* what, int pre, const char* field, int enc) {
         if (pre != enc)
             throw ModelError(std::string("preprocessor_config.json: ") + what + " " + std::to_string(pre) +
@@ -55,7 +55,7 @@ Qwen3VLMessageEncoder::Qwen3VLMessageEncoder(const BpeTokenizer& tokenizer, cons
 std::shared_ptr<const ImageFeatures> Qwen3VLMessageEncoder::features(const std::shared_ptr<const RgbImage>& image) {
     if (const auto it = cache_.find(image.get()); it != cache_.end()) return it->second.second;
     const PixelValues pv = preprocess_image({image->width, image->height, image->rgb}, pre_);
-    const VisionOutput out = vision_.forward(pv.data, pv.grids);
+    const VisionOutput out = vision_.encode(pv.data, pv.grids);
     ++runs_;
     std::vector<ImageFeatures> split = split_vision_output(out, pv.grids, tok_.merge);
     auto f = std::make_shared<const ImageFeatures>(std::move(split.at(0)));

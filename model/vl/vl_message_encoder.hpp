@@ -15,7 +15,7 @@
 #include "model/checkpoint/qwen3vl_config.hpp"
 #include "model/generate/message.hpp"
 #include "model/vision/vision_config.hpp"
-#include "model/vision/vision_encoder_cpu.hpp"
+#include "model/vision/vision_encoder.hpp"
 #include "model/vl/mrope_positions.hpp"
 #include "model/vl/qwen3vl_lm.hpp"
 
@@ -33,7 +33,7 @@ public:
     // `tokenizer_label` names the tokenizer in errors. ModelError when the special tokens
     // disagree with config.json or the preprocessor's patch / merge / temporal sizes with the
     // vision encoder's. The references must outlive the encoder.
-    Qwen3VLMessageEncoder(const BpeTokenizer& tokenizer, const Qwen3VLConfig& config, const Qwen3VLVisionCpu& vision,
+    Qwen3VLMessageEncoder(const BpeTokenizer& tokenizer, const Qwen3VLConfig& config, VisionEncoder& vision,
                           const ImageProcessorConfig& preprocessor, ImageFeatureQueue& lm,
                           const std::string& tokenizer_label);
     bool accepts_images() const override { return true; }
@@ -48,7 +48,7 @@ private:
     std::shared_ptr<const ImageFeatures> features(const std::shared_ptr<const RgbImage>& image);
 
     const BpeTokenizer& tokenizer_;
-    const Qwen3VLVisionCpu& vision_;
+    VisionEncoder& vision_;
     ImageProcessorConfig pre_;
     ImageFeatureQueue& lm_;
     VisionTokenIds tok_;
