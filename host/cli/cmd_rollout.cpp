@@ -270,6 +270,10 @@ int run_rollout(const RolloutArgs& given, const CLI::App& app) {
         total.new_tokens += st.new_tokens;
         total.input_tokens += st.input_tokens;
         total.seconds += st.seconds;
+        total.model_s += st.model_s;
+        total.inputs_s += st.inputs_s;
+        total.encode_s += st.encode_s;
+        total.engine_s += st.engine_s;
     }
     out.flush();
     if (!out) throw model::ModelError(a.out + ": write failed");
@@ -278,7 +282,15 @@ int run_rollout(const RolloutArgs& given, const CLI::App& app) {
                  "{:.1f} tokens/s ({}) -> {}",
                  total.conversations, total.turns, total.new_tokens, total.input_tokens, s, s > 0 ? total.turns / s : 0.0,
                  s > 0 ? total.new_tokens / s : 0.0, loaded.detail, a.out);
-    return a.score ? score_lines(a, ds, lines) : kExitOk;
+    spdlog::info("rollout: time split: model {:.2f} s, inputs (rendering + prompt text) {:.2f} s, encoding "
+                 "(tokenizer + vision encoder) {:.2f} s, engine (parse + execute) {:.2f} s",
+                 total.model_s, total.inputs_s, total.encode_s, total.engine_s);
+    if (!a.score) return kExitOk;
+    const auto t_score = std::chrono::steady_clock::now();
+    const int rc = score_lines(a, ds, lines);
+    spdlog::info("rollout: scoring (parse + execute + sweeps when collisions are on) {:.2f} s",
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t_score).count());
+    return rc;
 }
 
 }  // namespace

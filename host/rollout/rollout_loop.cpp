@@ -127,11 +127,18 @@ std::vector<Conversation> run_rollouts(model::CausalLm& lm, model::MessageEncode
             for (size_t k = 0; k < K; ++k) any = any || !convs[a * K + k].done();
             if (!any) continue;  // nothing to place, or --max-turns 0
             base[a] = seqs.open();
-            prompts[a] = encoder.encode(base[a], first_input(*assemblies[a], opt.views, opt.think));
+            auto t0 = std::chrono::steady_clock::now();
+            const model::Segments in = first_input(*assemblies[a], opt.views, opt.think);
+            st.inputs_s += seconds_since(t0);
+            t0 = std::chrono::steady_clock::now();
+            prompts[a] = encoder.encode(base[a], in);
+            st.encode_s += seconds_since(t0);
             if (prompts[a].empty()) throw model::ModelError("rollout: " + assemblies[a]->id + ": the first input has no tokens");
             for (size_t i = 0; i + 1 < prompts[a].size(); ++i) steps.push_back({base[a], prompts[a][i]});
         }
+        const auto t0 = std::chrono::steady_clock::now();
         if (!steps.empty()) lm.forward(steps, {});
+        st.model_s += seconds_since(t0);
         fed = steps.size();
         for (size_t a = 0; a < assemblies.size(); ++a) {
             if (base[a] < 0) continue;
@@ -148,7 +155,10 @@ std::vector<Conversation> run_rollouts(model::CausalLm& lm, model::MessageEncode
     }
 
     for (int turn = 1; !items.empty(); ++turn) {
+        auto t0 = std::chrono::steady_clock::now();
         const std::vector<model::Generation> gens = model::continue_many(lm, &tokenizer, items, ends.gen);
+        st.model_s += seconds_since(t0);
+        t0 = std::chrono::steady_clock::now();
         TurnProgress p;
         p.turn = turn;
         p.active = items.size();
@@ -160,6 +170,7 @@ std::vector<Conversation> run_rollouts(model::CausalLm& lm, model::MessageEncode
             p.new_tokens += t.ids.size();
             convs[item_conv[j]].add_turn(std::move(t));
         }
+        st.engine_s += seconds_since(t0);
         p.seconds = seconds_since(t_turn);
         st.turns += p.active;
         st.new_tokens += p.new_tokens;
@@ -178,7 +189,12 @@ std::vector<Conversation> run_rollouts(model::CausalLm& lm, model::MessageEncode
             const Conversation& c = convs[i];
             if (c.done()) continue;
             const int last = c.turns().back().ids.back();
-            std::vector<int> ids = encoder.encode(c.seq, next_input(c, opt.views, last != ends.im_end, opt.think));
+            auto t1 = std::chrono::steady_clock::now();
+            const model::Segments in = next_input(c, opt.views, last != ends.im_end, opt.think);
+            st.inputs_s += seconds_since(t1);
+            t1 = std::chrono::steady_clock::now();
+            std::vector<int> ids = encoder.encode(c.seq, in);
+            st.encode_s += seconds_since(t1);
             std::vector<int> append{last};
             append.insert(append.end(), ids.begin(), ids.end());
             fed += append.size();

@@ -46,6 +46,11 @@ struct RolloutOptions {
 struct RolloutStats {
     size_t conversations = 0, turns = 0, new_tokens = 0, input_tokens = 0;
     double seconds = 0;
+    // Where the seconds went (wall time, summed): the model's forwards and decoding; building
+    // each input (the state's three views rendered, in vision mode, plus the prompt text);
+    // encoding it (tokenizer, image preprocessing and the vision encoder); the engine
+    // (parsing and executing each turn).
+    double model_s = 0, inputs_s = 0, encode_s = 0, engine_s = 0;
 };
 
 // Conversation a * samples + k is sample k of assemblies[a]. The sequences it used are
