@@ -2,6 +2,8 @@
 
 #include "model/common/model_error.hpp"
 
+#include <string>
+
 namespace cadmate::model {
 
 namespace {
@@ -21,6 +23,26 @@ VisionMergerWeights load_merger(const Checkpoint& ckpt, const std::string& p, co
     m.fc2_w = ckpt.load_f32(p + "linear_fc2.weight", {c.out_hidden_size, merged});
     m.fc2_b = ckpt.load_f32(p + "linear_fc2.bias", {c.out_hidden_size});
     return m;
+}
+
+// Weights may be built by hand (tests, converters): check every size against the config so
+// the forward never reads past a vector.
+void check_size(const std::vector<float>& v, std::size_t want, const std::string& what) {
+    if (v.size() != want)
+        throw ModelError("vision weights: " + what + " has " + std::to_string(v.size()) + " floats, want " +
+                         std::to_string(want));
+}
+
+void check_merger(const VisionMergerWeights& m, const Qwen3VLVisionConfig& c, bool postshuffle, const std::string& what) {
+    const std::size_t h = static_cast<std::size_t>(c.hidden_size), mg = h * static_cast<std::size_t>(c.merge_unit());
+    const std::size_t out = static_cast<std::size_t>(c.out_hidden_size);
+    if (m.postshuffle_norm != postshuffle) throw ModelError("vision weights: " + what + " has the wrong norm kind");
+    check_size(m.norm_w, postshuffle ? mg : h, what + ".norm.weight");
+    check_size(m.norm_b, postshuffle ? mg : h, what + ".norm.bias");
+    check_size(m.fc1_w, mg * mg, what + ".linear_fc1.weight");
+    check_size(m.fc1_b, mg, what + ".linear_fc1.bias");
+    check_size(m.fc2_w, out * mg, what + ".linear_fc2.weight");
+    check_size(m.fc2_b, out, what + ".linear_fc2.bias");
 }
 
 }  // namespace
@@ -74,6 +96,39 @@ Qwen3VLVisionWeights load_vision_weights(const Checkpoint& ckpt, const Qwen3VLVi
         throw ModelError(ckpt.dir() + ": tensor '" + extra + "' exists but vision_config.deepstack_visual_indexes has " +
                          std::to_string(c.deepstack_visual_indexes.size()) + " entries");
     return w;
+}
+
+void check_vision_weights(const Qwen3VLVisionWeights& w) {
+    const auto& c = w.config;
+    const std::size_t h = static_cast<std::size_t>(c.hidden_size), in = static_cast<std::size_t>(c.intermediate_size);
+    check_size(w.patch_w, h * static_cast<std::size_t>(c.patch_dim()), "patch_embed.proj.weight");
+    check_size(w.patch_b, h, "patch_embed.proj.bias");
+    check_size(w.pos_embed, static_cast<std::size_t>(c.num_position_embeddings) * h, "pos_embed.weight");
+    if (w.blocks.size() != static_cast<std::size_t>(c.depth))
+        throw ModelError("vision weights: " + std::to_string(w.blocks.size()) + " blocks, config depth " +
+                         std::to_string(c.depth));
+    for (std::size_t i = 0; i < w.blocks.size(); ++i) {
+        const auto& b = w.blocks[i];
+        const std::string p = "blocks." + std::to_string(i) + ".";
+        check_size(b.norm1_w, h, p + "norm1.weight");
+        check_size(b.norm1_b, h, p + "norm1.bias");
+        check_size(b.norm2_w, h, p + "norm2.weight");
+        check_size(b.norm2_b, h, p + "norm2.bias");
+        check_size(b.proj_b, h, p + "attn.proj.bias");
+        check_size(b.fc2_b, h, p + "mlp.linear_fc2.bias");
+        check_size(b.qkv_w, 3 * h * h, p + "attn.qkv.weight");
+        check_size(b.qkv_b, 3 * h, p + "attn.qkv.bias");
+        check_size(b.proj_w, h * h, p + "attn.proj.weight");
+        check_size(b.fc1_w, in * h, p + "mlp.linear_fc1.weight");
+        check_size(b.fc1_b, in, p + "mlp.linear_fc1.bias");
+        check_size(b.fc2_w, h * in, p + "mlp.linear_fc2.weight");
+    }
+    check_merger(w.merger, c, false, "merger");
+    if (w.deepstack.size() != c.deepstack_visual_indexes.size())
+        throw ModelError("vision weights: " + std::to_string(w.deepstack.size()) + " deepstack mergers, config lists " +
+                         std::to_string(c.deepstack_visual_indexes.size()));
+    for (std::size_t k = 0; k < w.deepstack.size(); ++k)
+        check_merger(w.deepstack[k], c, true, "deepstack_merger_list." + std::to_string(k));
 }
 
 }  // namespace cadmate::model

@@ -45,4 +45,8 @@ struct Qwen3VLVisionWeights {
 std::string vision_prefix(const Checkpoint& ckpt);
 Qwen3VLVisionWeights load_vision_weights(const Checkpoint& ckpt, const Qwen3VLVisionConfig& config);
 
+// Every weight's size against its config (ModelError naming the tensor): weights may be built
+// by hand (tests, converters, random), and the CPU and CUDA encoders read each vector whole.
+void check_vision_weights(const Qwen3VLVisionWeights& w);
+
 }  // namespace cadmate::model
