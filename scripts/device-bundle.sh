@@ -9,13 +9,23 @@
 # whole call may carry 64 MiB).
 #   scripts/device-bundle.sh            # build and pack
 #   JOBS=2 scripts/device-bundle.sh     # parallel build jobs (default 2: shared machine)
+#   RENDER=1 scripts/device-bundle.sh   # with rendering (OSMesa, llvmpipe + LLVM carried), only
+#                                       # `cadmate`, into .device-render/ (carry that instead:
+#                                       # the two bundles do not fit one call together), for
+#                                       # vision-mode `cadmate rollout` on the GPU
 set -euo pipefail
 cd "$(dirname "$0")/.."
-B=build-device
 JOBS=${JOBS:-2}
+RENDER=${RENDER:-0}
+if [ "$RENDER" = 1 ]; then
+  B=build-device-render OUTDIR=.device-render RENDER_FLAG=ON XZ_LEVEL=-9 LIMIT_MIB=56
+  TARGETS=${TARGETS:-cadmate}
+else
+  B=build-device OUTDIR=.device RENDER_FLAG=OFF XZ_LEVEL=-6 LIMIT_MIB=48
+fi
 
 [ -x /usr/local/cuda/bin/nvcc ] || { echo "device-bundle: no nvcc at /usr/local/cuda/bin" >&2; exit 1; }
-cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCADMATE_CUDA=ON -DCADMATE_RENDER=OFF \
+cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCADMATE_CUDA=ON -DCADMATE_RENDER=$RENDER_FLAG \
   -DCADMATE_TESTS=ON -DCADMATE_BENCH=ON -DCADMATE_FUZZ=OFF >/dev/null
 # (Through a file: grep -q closing the pipe early would fail the pipeline under pipefail.)
 ninja -C "$B" -t targets all > "$B/targets.txt"
@@ -27,13 +37,16 @@ cmake --build "$B" -j"$JOBS" ${TARGETS:+--target $TARGETS}
 # (A worktree's .git is a file: the exclude list lives in the common git directory.)
 exclude="$(git rev-parse --git-common-dir)/info/exclude"
 mkdir -p "$(dirname "$exclude")"
-grep -qxF '/.device/' "$exclude" 2>/dev/null || echo '/.device/' >> "$exclude"
+grep -qxF "/$OUTDIR/" "$exclude" 2>/dev/null || echo "/$OUTDIR/" >> "$exclude"
 stage=$(mktemp -d)
 trap 'rm -rf "$stage"' EXIT
 mkdir -p "$stage/bin" "$stage/lib/compat"
-bins=("$B/cadmate" "$B/cadmate_tests")
-for f in "$B"/bench_*; do [ -x "$f" ] && [ -f "$f" ] && bins+=("$f"); done
-for f in "$B"/sweep_*_check "$B"/rollouts_around_gt; do [ -x "$f" ] && [ -f "$f" ] && bins+=("$f"); done
+bins=("$B/cadmate")
+if [ "$RENDER" != 1 ]; then
+  bins+=("$B/cadmate_tests")
+  for f in "$B"/bench_*; do [ -x "$f" ] && [ -f "$f" ] && bins+=("$f"); done
+  for f in "$B"/sweep_*_check "$B"/rollouts_around_gt; do [ -x "$f" ] && [ -f "$f" ] && bins+=("$f"); done
+fi
 for f in "${bins[@]}"; do
   cp "$f" "$stage/bin/"
   strip --strip-unneeded "$stage/bin/$(basename "$f")"
@@ -54,14 +67,14 @@ git rev-parse HEAD > "$stage/COMMIT" 2>/dev/null || true
 git status --short > "$stage/DIRTY" 2>/dev/null || true
 ls -l "$stage/bin" "$stage/lib" "$stage/lib/compat" > "$stage/MANIFEST"
 
-rm -rf .device
-mkdir -p .device
-tar -C "$stage" -cf - . | xz -T"$JOBS" -6 > .device/bundle.tar.xz
-size=$(stat -c %s .device/bundle.tar.xz)
-cp "$stage/MANIFEST" .device/MANIFEST
-echo "device-bundle: .device/bundle.tar.xz $((size / 1024 / 1024)) MiB ($size bytes):"
+rm -rf "$OUTDIR"
+mkdir -p "$OUTDIR"
+tar -C "$stage" -cf - . | xz -T"$JOBS" "$XZ_LEVEL" > "$OUTDIR/bundle.tar.xz"
+size=$(stat -c %s "$OUTDIR/bundle.tar.xz")
+cp "$stage/MANIFEST" "$OUTDIR/MANIFEST"
+echo "device-bundle: $OUTDIR/bundle.tar.xz $((size / 1024 / 1024)) MiB ($size bytes):"
 cat "$stage/MANIFEST"
-if [ "$size" -gt $((48 * 1024 * 1024)) ]; then
-  echo "device-bundle: the bundle is over 48 MiB: with the working tree it may pass the 64 MiB a call carries" >&2
+if [ "$size" -gt $((LIMIT_MIB * 1024 * 1024)) ]; then
+  echo "device-bundle: the bundle is over $LIMIT_MIB MiB: with the working tree it may pass the 64 MiB a call carries" >&2
   exit 1
 fi

@@ -7,7 +7,9 @@
 #   scripts/device-check.sh tests bench         # any list of stages, in that order
 #   stages: env tests sanitize bench eval sweep reward (= all), cputests (the whole suite; not in all),
 #   model (issue 8: bench_qwen3_gpu + transformers' generate; LM_SHAPE/LM_PROMPT/LM_NEW/LM_PROMPTS/
-#   LM_SAMPLES, LM_TIMEOUT/HF_TIMEOUT), vision (issue 11: bench_vision_gpu, VIS_TIMEOUT), benchgpu (issue 6: `cadmate bench` GPU and 16-core rows)
+#   LM_SAMPLES, LM_TIMEOUT/HF_TIMEOUT), vision (issue 11: bench_vision_gpu, VIS_TIMEOUT), benchgpu (issue 6: `cadmate bench` GPU and 16-core rows),
+#   rollout4b (issue 11: vision-mode `cadmate rollout` at Qwen3-VL-4B's shape, random weights;
+#   needs BUNDLE=.device-render; RO_* sizes below)
 # Sizes of the sweep stages (environment): SWEEP_COUNT assemblies x SWEEP_PER rollouts
 # (default 250 x 8), REWARD_ASSEMBLIES x 8 rollouts on the GPU (default 2), the CPU on
 # REWARD_CPU_ASSEMBLIES x 8 of the same (default 1), REWARD_TRIANGLES a part (default 2000).
@@ -39,9 +41,12 @@ run() {
 
 # Unpack the bundle into a temporary folder; the C++ runtime of the device machine is used
 # unless the binaries need a newer one (then lib/compat from the build machine).
-[ -f .device/bundle.tar.xz ] || { echo "no .device/bundle.tar.xz: run scripts/device-bundle.sh here and carry .device" >&2; exit 1; }
+# BUNDLE=.device-render: the rendering build of `cadmate` alone (RENDER=1 device-bundle.sh),
+# for the rollout4b stage.
+BUNDLE=${BUNDLE:-.device}
+[ -f "$BUNDLE/bundle.tar.xz" ] || { echo "no $BUNDLE/bundle.tar.xz: run scripts/device-bundle.sh here and carry $BUNDLE" >&2; exit 1; }
 D=$(mktemp -d)
-tar -C "$D" -xJf .device/bundle.tar.xz
+tar -C "$D" -xJf "$BUNDLE/bundle.tar.xz"
 BIN="$D/bin"
 # cuBLAS is not bundled (too big to carry): CUDA 13's own, wherever the machine keeps it.
 CUDA_LIB=""
@@ -129,9 +134,13 @@ stage_model() {
   say "--- bench_qwen3_gpu $args"
   timeout "${LM_TIMEOUT:-200}" "$BIN/bench_qwen3_gpu" --shape "${LM_SHAPE:-8b}" $args >> "$J" 2>> "$LOG" || STATUS=1
   tail -1 "$J" | tee -a "$LOG"
-  say "--- transformers generate"
-  PYTHONUNBUFFERED=1 timeout "${HF_TIMEOUT:-240}" python3 scripts/hf_generate_baseline.py --shape "${LM_SHAPE:-8b}" $args >> "$J" 2>> "$LOG" || STATUS=1
-  tail -1 "$J" | tee -a "$LOG"
+  if [ "${HF_SKIP:-0}" = 1 ]; then
+    say "--- transformers generate: skipped (HF_SKIP=1)"
+  else
+    say "--- transformers generate"
+    PYTHONUNBUFFERED=1 timeout "${HF_TIMEOUT:-240}" python3 scripts/hf_generate_baseline.py --shape "${LM_SHAPE:-8b}" $args >> "$J" 2>> "$LOG" || STATUS=1
+    tail -1 "$J" | tee -a "$LOG"
+  fi
   python3 - "$J" >> "$FIG_LINES" <<'PY'
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip().startswith("{")]
@@ -289,6 +298,55 @@ for r in map(json.loads, open(sys.argv[2])):
     worst = max(worst, abs(r.get("reward", 0) - q.get("reward", 0)))
     diff += json.dumps(r.get("parts"), sort_keys=True) != json.dumps(q.get("parts"), sort_keys=True)
 print(json.dumps({"reward_compared": n, "reward_max_abs_diff": worst, "reward_part_records_differing": diff}))
+PY
+  rm -rf "$W"
+}
+
+# Issue 11's measurement: 64 synthetic assemblies x 8 multi-turn vision rollouts of a
+# random-weight model of Qwen3-VL-4B's shape (configs/shapes/qwen3vl-4b; decoder and vision
+# encoder on the GPU, views rendered by OSMesa on the CPU cores), scored with collisions on,
+# and the same batch shape of *realistic* actions (rollouts around the GT, `cadmate bench`)
+# for the sweep cost: random weights write no parsable action, so nothing moves and their
+# own scoring sweeps nothing.
+stage_rollout4b() {
+  local W
+  W=$(mktemp -d)
+  xz -dc tests/fixtures/tokenizer/qwen3-tokenizer.json.xz > "$W/tokenizer.json"
+  run ro_synth "$BIN/cadmate" synth --out "$W/ds" --count "${RO_ASSEMBLIES:-64}" --seed 11 --parts "${RO_PARTS:-3-6}" || return
+  local args="--samples ${RO_SAMPLES:-8} --max-turns ${RO_TURNS:-3} --max-new ${RO_NEW:-256} --size ${RO_SIZE:-448} --batch ${RO_BATCH:-8}"
+  say "--- cadmate rollout (4B shape, random weights) $args"
+  timeout "${RO_TIMEOUT:-300}" "$BIN/cadmate" rollout --model configs/shapes/qwen3vl-4b --random-weights 1 \
+    --tokenizer "$W/tokenizer.json" --dataset "$W/ds" $args --seed 5 --device cuda --out "$W/rollouts.jsonl" \
+    --score --collisions on > "$OUT/rollout4b.log" 2>&1
+  local rc=$?
+  say "--- cadmate rollout: exit $rc"
+  [ $rc -eq 0 ] || STATUS=1
+  grep -E 'rollout: (model loaded|[0-9]+ conversations|time split|scoring)|score:' "$OUT/rollout4b.log" | tee -a "$LOG"
+  say "--- cadmate bench --workload reward on the same assemblies, 8 rollouts around the GT each (cuda)"
+  timeout "${RO_BENCH_TIMEOUT:-150}" "$BIN/cadmate" --log-level warn bench --workload reward --dataset "$W/ds" \
+    --rollouts $(( ${RO_ASSEMBLIES:-64} * 8 )) --device cuda --repeats 1 --warmup 0 > "$OUT/rollout4b_sweep.json" 2>> "$LOG" || STATUS=1
+  cut -c1-600 "$OUT/rollout4b_sweep.json" | tee -a "$LOG"
+  python3 - "$OUT/rollout4b.log" "$OUT/rollout4b_sweep.json" "$rc" >> "$FIG_LINES" <<'PY'
+import json, re, sys
+log = open(sys.argv[1], errors="replace").read()
+fig = {"rollout4b_exit": int(sys.argv[3])}
+m = re.search(r"rollout: (\d+) conversations, (\d+) turns, (\d+) new tokens \((\d+) input\) in ([\d.]+) s: ([\d.]+) turns/s, ([\d.]+) tokens/s", log)
+if m:
+    for k, v in zip(["conversations", "turns", "new_tokens", "input_tokens", "seconds", "turns_per_s", "tokens_per_s"], m.groups()):
+        fig["rollout4b_" + k] = float(v)
+m = re.search(r"time split: model ([\d.]+) s, inputs \(rendering \+ prompt text\) ([\d.]+) s, encoding \(tokenizer \+ vision encoder\) ([\d.]+) s, engine \(parse \+ execute\) ([\d.]+) s", log)
+if m:
+    for k, v in zip(["model_s", "inputs_s", "encode_s", "engine_s"], m.groups()):
+        fig["rollout4b_" + k] = float(v)
+m = re.search(r"rollout: scoring \(parse \+ execute \+ sweeps when collisions are on\) ([\d.]+) s", log)
+if m:
+    fig["rollout4b_scoring_s"] = float(m.group(1))
+try:
+    b = json.loads(open(sys.argv[2]).read().strip().splitlines()[-1])
+    fig["rollout4b_gt_reward_bench"] = b
+except Exception as e:
+    fig["rollout4b_gt_reward_bench_error"] = str(e)
+print(json.dumps(fig))
 PY
   rm -rf "$W"
 }

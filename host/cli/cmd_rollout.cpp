@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -41,6 +42,7 @@ struct RolloutArgs {
     float temperature = 0.95f, top_p = 0.9f;
     std::uint64_t seed = 0;
     bool greedy = false, think = false, score = false, input_ids = false;
+    std::optional<std::uint64_t> random_weights;  // --random-weights SEED (CUDA speed runs)
     ScoringFlags scoring;  // its --device is also the model's
 };
 
@@ -69,6 +71,7 @@ std::string usage_error(const RolloutArgs& a, const CLI::App& app) {
     if (!(a.top_p > 0 && a.top_p <= 1)) return "--top-p must be in (0, 1]";
     if (a.top_k < 0) return "--top-k must be >= 0";
     if (a.batch < 0) return "--batch must be >= 0 (0: every assembly at once)";
+    if (a.random_weights && a.scoring.device == "cpu") return "--random-weights needs --device cuda (or auto with a GPU)";
     if (!a.score)
         for (const auto& f : kScoreOnly)
             if (app.count(f) > 0) return f + " needs --score";
@@ -123,13 +126,13 @@ struct RolloutModel {
 RolloutModel load_model(const RolloutArgs& a, bool vl, const model::BpeTokenizer& tok, const std::string& tok_path) {
     RolloutModel m;
     if (!vl) {
-        m.text = load_lm(a.model, a.scoring.device, a.dtype);
+        m.text = load_lm(a.model, a.scoring.device, a.dtype, a.random_weights);
         m.lm = m.text.lm.get();
         m.detail = m.text.detail;
         m.encoder = std::make_unique<model::TextEncoder>(tok);
         return m;
     }
-    m.vl = load_vl_lm(a.model, a.scoring.device, a.dtype);
+    m.vl = load_vl_lm(a.model, a.scoring.device, a.dtype, a.random_weights);
     m.lm = m.vl.lm.get();
     m.detail = m.vl.detail;
     if (a.mode != "vision") {
@@ -137,12 +140,19 @@ RolloutModel load_model(const RolloutArgs& a, bool vl, const model::BpeTokenizer
         return m;
     }
     const model::Qwen3VLConfig& c = m.vl.config;
-    model::Qwen3VLVisionWeights vw = model::load_vision_weights(model::Checkpoint(a.model, c.text), c.vision);
 #if CADMATE_HAVE_CUDA
-    if (m.vl.cuda)  // the vision encoder on the same GPU, in the decoder's precision
-        m.vision = std::make_unique<gpu::Qwen3VLVisionGpu>(vw, m.vl.fp32 ? gpu::LmType::f32 : gpu::LmType::bf16);
+    // The vision encoder on the same GPU, in the decoder's precision (random weights too, from
+    // the seed's own stream: the decoder's tensors are numbered from seed * 1000003).
+    const gpu::LmType vt = m.vl.fp32 ? gpu::LmType::f32 : gpu::LmType::bf16;
+    if (m.vl.cuda && a.random_weights)
+        m.vision = gpu::Qwen3VLVisionGpu::random(c.vision, vt, *a.random_weights ^ 0x5649534fu);
+    else if (m.vl.cuda)
+        m.vision = std::make_unique<gpu::Qwen3VLVisionGpu>(
+            model::load_vision_weights(model::Checkpoint(a.model, c.text), c.vision), vt);
 #endif
-    if (!m.vision) m.vision = std::make_unique<model::Qwen3VLVisionCpu>(std::move(vw));
+    if (!m.vision)
+        m.vision = std::make_unique<model::Qwen3VLVisionCpu>(
+            model::load_vision_weights(model::Checkpoint(a.model, c.text), c.vision));
     const model::ImageProcessorConfig pre =
         model::load_image_processor_config(a.model + "/preprocessor_config.json");
     m.encoder = std::make_unique<model::Qwen3VLMessageEncoder>(tok, c, *m.vision, pre, *m.vl.lm, tok_path);
@@ -312,6 +322,8 @@ Runner add_rollout(CLI::App& app) {
     app.add_option("--seed", a->seed, "seed; a conversation's stream is (seed, assembly id, sample)")->capture_default_str();
     app.add_option("--dtype", a->dtype, "CUDA weights: auto|fp32|bf16")->capture_default_str()
         ->check(CLI::IsMember({"auto", "fp32", "bf16"}));
+    app.add_option("--random-weights", a->random_weights,
+                   "CUDA speed runs: random weights of config.json's shape from this seed (no weight files read)");
     app.add_option("--mode", a->mode,
                    "text: states as poses | vision: states as images (Qwen3-VL; its default with a Qwen3-VL checkpoint)")
         ->check(CLI::IsMember({"text", "vision"}));

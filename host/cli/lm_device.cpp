@@ -20,11 +20,19 @@ void check_dtype(const std::string& dtype_flag) {
         throw std::invalid_argument("--dtype must be auto, fp32 or bf16, not '" + dtype_flag + "'");
 }
 
+void check_random(const RandomWeights& random, const DeviceChoice& dev) {
+    if (random && dev.device == Device::Cpu)
+        throw std::invalid_argument("--random-weights needs the CUDA forward (--device cuda); the CPU forward loads "
+                                    "the checkpoint's weights");
+}
+
 }  // namespace
 
-LoadedVlLm load_vl_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag) {
+LoadedVlLm load_vl_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag,
+                      RandomWeights random) {
     check_dtype(dtype_flag);
     const DeviceChoice dev = select_device(device_flag);
+    check_random(random, dev);
     LoadedVlLm out;
     out.config = model::load_qwen3vl_config(dir + "/config.json");
     if (dev.device == Device::Cpu) {
@@ -35,21 +43,27 @@ LoadedVlLm load_vl_lm(const std::string& dir, const std::string& device_flag, co
         return out;
     }
 #if CADMATE_HAVE_CUDA
-    const model::Qwen3Weights w = model::load_qwen3vl_text_weights(dir, out.config);
-    // auto: fp32 when the checkpoint's embedding is stored in fp32 (the golden fixtures), else bf16.
-    const model::Checkpoint ckpt(dir, out.config.text);
-    const bool nested = ckpt.has("model.language_model.embed_tokens.weight");
     bool fp32 = dtype_flag == "fp32";
-    if (dtype_flag == "auto")
-        fp32 = ckpt.tensor(nested ? "model.language_model.embed_tokens.weight" : "model.embed_tokens.weight").dtype ==
-               model::DType::F32;
+    std::unique_ptr<gpu::Qwen3Gpu> text;
     gpu::Qwen3GpuOptions opt;
-    opt.dtype = fp32 ? gpu::LmType::f32 : gpu::LmType::bf16;
-    auto text = std::make_unique<gpu::Qwen3Gpu>(w, opt);
+    if (random) {  // auto: bf16, the precision the speed of a real checkpoint is measured in
+        opt.dtype = fp32 ? gpu::LmType::f32 : gpu::LmType::bf16;
+        text = gpu::Qwen3Gpu::random(out.config.text, opt, *random);
+    } else {
+        const model::Qwen3Weights w = model::load_qwen3vl_text_weights(dir, out.config);
+        // auto: fp32 when the checkpoint's embedding is stored in fp32 (the golden fixtures), else bf16.
+        const model::Checkpoint ckpt(dir, out.config.text);
+        const bool nested = ckpt.has("model.language_model.embed_tokens.weight");
+        if (dtype_flag == "auto")
+            fp32 = ckpt.tensor(nested ? "model.language_model.embed_tokens.weight" : "model.embed_tokens.weight")
+                       .dtype == model::DType::F32;
+        opt.dtype = fp32 ? gpu::LmType::f32 : gpu::LmType::bf16;
+        text = std::make_unique<gpu::Qwen3Gpu>(w, opt);
+    }
     out.backend = std::make_unique<gpu::Qwen3GpuVlBackend>(*text);
     out.gpu_text = std::move(text);
     out.lm = std::make_unique<model::Qwen3VLLm>(out.config, *out.backend);
-    out.detail = dev.detail + (fp32 ? ", fp32, Qwen3-VL" : ", bf16, Qwen3-VL");
+    out.detail = dev.detail + (fp32 ? ", fp32, Qwen3-VL" : ", bf16, Qwen3-VL") + (random ? ", random weights" : "");
     out.cuda = true;
     out.fp32 = fp32;
     return out;
@@ -58,11 +72,22 @@ LoadedVlLm load_vl_lm(const std::string& dir, const std::string& device_flag, co
 #endif
 }
 
-LoadedLm load_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag) {
+LoadedLm load_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag,
+                 RandomWeights random) {
     check_dtype(dtype_flag);
     const DeviceChoice dev = select_device(device_flag);
-    const model::Checkpoint ckpt(dir);
+    check_random(random, dev);
     LoadedLm out;
+#if CADMATE_HAVE_CUDA
+    if (random) {
+        gpu::Qwen3GpuOptions opt;
+        opt.dtype = dtype_flag == "fp32" ? gpu::LmType::f32 : gpu::LmType::bf16;
+        out.lm = gpu::Qwen3Gpu::random(model::load_qwen3_config(dir + "/config.json"), opt, *random);
+        out.detail = dev.detail + (dtype_flag == "fp32" ? ", fp32" : ", bf16") + ", random weights";
+        return out;
+    }
+#endif
+    const model::Checkpoint ckpt(dir);
     if (dev.device == Device::Cpu) {
         out.cpu = std::make_unique<model::Qwen3Cpu>(model::load_qwen3_weights(ckpt));
         out.lm = std::make_unique<model::Qwen3CpuLm>(*out.cpu);

@@ -3,7 +3,9 @@
 // checkpoint's embedding is stored in fp32, else bf16).
 #pragma once
 
+#include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "model/qwen3/causal_lm.hpp"
@@ -17,8 +19,15 @@ struct LoadedLm {
     std::string detail;                     // "cpu" or "cuda:0 (...), bf16"
 };
 
+// Random weights instead of the checkpoint's (`--random-weights SEED`): only config.json is
+// read and the CUDA forward fills every tensor of that shape with seeded uniform noise, for
+// speed measurements at a real model's shape without its 10 GB of weights (speed does not
+// depend on the values). The CPU forward always loads weights: a seed with it is an error.
+using RandomWeights = std::optional<std::uint64_t>;
+
 // Throws DeviceUnavailable / std::invalid_argument for a bad flag, ModelError for a bad checkpoint.
-LoadedLm load_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag);
+LoadedLm load_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag,
+                 RandomWeights random = std::nullopt);
 
 // A Qwen3-VL checkpoint's language side on that device: the CPU decoder, or the CUDA one
 // (same --dtype rule), behind the device-agnostic Qwen3VLLm (images queued to it).
@@ -31,6 +40,7 @@ struct LoadedVlLm {
     std::string detail;
     bool cuda = false, fp32 = true;  // where the decoder runs, in which precision
 };
-LoadedVlLm load_vl_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag);
+LoadedVlLm load_vl_lm(const std::string& dir, const std::string& device_flag, const std::string& dtype_flag,
+                      RandomWeights random = std::nullopt);
 
 }  // namespace cadmate::cli
