@@ -122,10 +122,21 @@ std::vector<Conversation> run_rollouts(model::CausalLm& lm, model::MessageEncode
         std::vector<model::LmStep> steps;
         std::vector<std::vector<int>> prompts(assemblies.size());
         std::vector<int> base(assemblies.size(), -1);
+        auto active = [&](size_t a) {
+            for (size_t k = 0; k < K; ++k)
+                if (!convs[a * K + k].done()) return true;
+            return false;  // nothing to place, or --max-turns 0
+        };
+        if (opt.views) {  // every initial state drawn at once (in parallel where the views can)
+            const auto t0 = std::chrono::steady_clock::now();
+            std::vector<StateRequest> states;
+            for (size_t a = 0; a < assemblies.size(); ++a)
+                if (active(a)) states.push_back({assemblies[a], initial_poses(*assemblies[a])});
+            opt.views->prefetch(states);
+            st.inputs_s += seconds_since(t0);
+        }
         for (size_t a = 0; a < assemblies.size(); ++a) {
-            bool any = false;
-            for (size_t k = 0; k < K; ++k) any = any || !convs[a * K + k].done();
-            if (!any) continue;  // nothing to place, or --max-turns 0
+            if (!active(a)) continue;
             base[a] = seqs.open();
             auto t0 = std::chrono::steady_clock::now();
             const model::Segments in = first_input(*assemblies[a], opt.views, opt.think);
@@ -184,6 +195,14 @@ std::vector<Conversation> run_rollouts(model::CausalLm& lm, model::MessageEncode
         std::vector<size_t> next_conv;
         std::vector<std::vector<int>> next_inputs;
         fed = 0;
+        if (opt.views) {  // the states every continuing conversation shows, drawn at once
+            const auto t1 = std::chrono::steady_clock::now();
+            std::vector<StateRequest> states;
+            for (size_t j = 0; j < items.size(); ++j)
+                if (const Conversation& c = convs[item_conv[j]]; !c.done()) states.push_back({&c.assembly(), c.poses()});
+            opt.views->prefetch(states);
+            st.inputs_s += seconds_since(t1);
+        }
         for (size_t j = 0; j < items.size(); ++j) {
             const size_t i = item_conv[j];
             const Conversation& c = convs[i];

@@ -2,12 +2,17 @@
 
 namespace cadmate::rollout {
 
+std::vector<Pose> initial_poses(const Assembly& a) {
+    std::vector<Pose> initial;
+    for (const Part& p : a.parts) initial.push_back(p.initial_pose);
+    return initial;
+}
+
 model::Segments first_input(const Assembly& a, StateViews* views, bool think) {
     model::PromptPart fixed;
     std::vector<model::PromptPart> movable;
-    std::vector<Pose> initial;
+    const std::vector<Pose> initial = initial_poses(a);
     for (const Part& p : a.parts) {
-        initial.push_back(p.initial_pose);
         if (p.id == a.base) fixed = {p.id, p.initial_pose};
         else movable.push_back({p.id, p.initial_pose});
     }

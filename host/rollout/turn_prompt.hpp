@@ -9,6 +9,8 @@
 
 namespace cadmate::rollout {
 
+// Every part's initial pose, in the assembly's part order (the state turn 1 shows).
+std::vector<Pose> initial_poses(const Assembly& a);
 // System message, turn-1 user message and generation prompt.
 model::Segments first_input(const Assembly& a, StateViews* views, bool think);
 // After the conversation's last turn: the state, the instruction, the generation prompt.
