@@ -10,7 +10,7 @@
 #   scripts/device-bundle.sh            # build and pack
 #   JOBS=2 scripts/device-bundle.sh     # parallel build jobs (default 2: shared machine)
 #   RENDER=1 scripts/device-bundle.sh   # with rendering (OSMesa, llvmpipe + LLVM carried), only
-#                                       # `cadmate`, into .device-render/ (carry that instead:
+#                                       # `cadmate` (+ bench_chamfer_gpu), into .device-render/ (carry that instead:
 #                                       # the two bundles do not fit one call together), for
 #                                       # vision-mode `cadmate rollout` on the GPU
 set -euo pipefail
@@ -19,7 +19,7 @@ JOBS=${JOBS:-2}
 RENDER=${RENDER:-0}
 if [ "$RENDER" = 1 ]; then
   B=build-device-render OUTDIR=.device-render RENDER_FLAG=ON XZ_LEVEL=-9 LIMIT_MIB=56
-  TARGETS=${TARGETS:-cadmate}
+  TARGETS=${TARGETS:-cadmate bench_chamfer_gpu}
 else
   B=build-device OUTDIR=.device RENDER_FLAG=OFF XZ_LEVEL=-6 LIMIT_MIB=48
 fi
@@ -42,7 +42,9 @@ stage=$(mktemp -d)
 trap 'rm -rf "$stage"' EXIT
 mkdir -p "$stage/bin" "$stage/lib/compat"
 bins=("$B/cadmate")
-if [ "$RENDER" != 1 ]; then
+if [ "$RENDER" = 1 ]; then
+  for f in "$B"/bench_chamfer_gpu; do [ -x "$f" ] && [ -f "$f" ] && bins+=("$f"); done
+else
   bins+=("$B/cadmate_tests")
   for f in "$B"/bench_*; do [ -x "$f" ] && [ -f "$f" ] && bins+=("$f"); done
   for f in "$B"/sweep_*_check "$B"/rollouts_around_gt; do [ -x "$f" ] && [ -f "$f" ] && bins+=("$f"); done
