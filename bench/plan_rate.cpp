@@ -27,23 +27,13 @@
 #include "check_inputs.hpp"
 #include "data/dataset_io.hpp"
 #include "plan/plan_dataset.hpp"
+#include "plan/stripped.hpp"
 #include "synth/synth.hpp"
 
 using namespace cadmate;
 using namespace cadmate::plan;
 
 namespace {
-
-Assembly stripped(Assembly a) {
-    a.has_order = false;
-    a.order.clear();
-    for (Part& p : a.parts) {
-        p.has_trajectory = false;
-        p.trajectory.clear();
-        p.initial_pose = p.final_pose;
-    }
-    return a;
-}
 
 // The shipped removal direction of a 2-part assembly: minus its last (insertion) action.
 bool shipped_direction(const Assembly& a, Vec3& d) {

@@ -17,6 +17,7 @@
 #include "mesh_builders.hpp"
 #include "plan/plan_dataset.hpp"
 #include "plan/plan_placement.hpp"
+#include "plan/stripped.hpp"
 #include "synth/synth.hpp"
 
 using namespace cadmate;
@@ -81,17 +82,6 @@ void expect_collision_free(const Assembly& a, double eps) {
         EXPECT_FALSE(tc.collided) << a.id << " " << a.parts[size_t(mv.part)].id
                                   << (tc.contact ? " with " + tc.contact->with : "");
     }
-}
-
-Assembly stripped(Assembly a) {
-    a.has_order = false;
-    a.order.clear();
-    for (Part& p : a.parts) {
-        p.has_trajectory = false;
-        p.trajectory.clear();
-        p.initial_pose = p.final_pose;
-    }
-    return a;
 }
 
 // Plate 6 x 6 x 2 with a hole of radius 0.5 along z; a peg of radius 0.45, length 3, resting

@@ -21,6 +21,7 @@
 #include "model_test_util.hpp"
 #include "rollout/rollout_line.hpp"
 #include "rollout/rollout_loop.hpp"
+#include "rollout_test_util.hpp"
 #include "test_assemblies.hpp"
 #if CADMATE_HAVE_RENDER
 #include "render/camera.hpp"
@@ -37,34 +38,13 @@ namespace {
 // Bytes are ids 0..255 (no merges), then the ChatML specials 256..258 and, when asked,
 // <|end_of_action|> as one token (259).
 model::BpeTokenizer byte_tokenizer(bool end_of_action_token = false) {
-    json vocab = json::object();
-    for (int b = 0; b < 256; ++b) vocab[model::byte_to_unicode(static_cast<std::uint8_t>(b))] = b;
-    json added = {{{"id", 256}, {"content", "<|im_start|>"}, {"special", true}},
-                  {{"id", 257}, {"content", "<|im_end|>"}, {"special", true}},
-                  {{"id", 258}, {"content", "<|endoftext|>"}, {"special", true}}};
-    if (end_of_action_token) added.push_back({{"id", 259}, {"content", "<|end_of_action|>"}, {"special", true}});
-    const json j = {{"normalizer", nullptr},
-                    {"pre_tokenizer", {{"type", "ByteLevel"}, {"add_prefix_space", false}, {"use_regex", true}}},
-                    {"decoder", {{"type", "ByteLevel"}}},
-                    {"model", {{"type", "BPE"}, {"vocab", vocab}, {"merges", json::array()}}},
-                    {"added_tokens", added}};
-    return model::BpeTokenizer::from_json_text(j.dump(), "byte tokenizer");
+    json extra = json::array();
+    if (end_of_action_token) extra.push_back({{"id", 259}, {"content", "<|end_of_action|>"}, {"special", true}});
+    return model::BpeTokenizer::from_json_text(rollout_test::byte_tokenizer_json(extra), "byte tokenizer");
 }
 
 std::string write_byte_tokenizer(const fs::path& dir) {
-    const auto p = dir / "tokenizer.json";
-    json vocab = json::object();
-    for (int b = 0; b < 256; ++b) vocab[model::byte_to_unicode(static_cast<std::uint8_t>(b))] = b;
-    const json j = {{"normalizer", nullptr},
-                    {"pre_tokenizer", {{"type", "ByteLevel"}, {"add_prefix_space", false}, {"use_regex", true}}},
-                    {"decoder", {{"type", "ByteLevel"}}},
-                    {"model", {{"type", "BPE"}, {"vocab", vocab}, {"merges", json::array()}}},
-                    {"added_tokens",
-                     {{{"id", 256}, {"content", "<|im_start|>"}, {"special", true}},
-                      {{"id", 257}, {"content", "<|im_end|>"}, {"special", true}},
-                      {{"id", 258}, {"content", "<|endoftext|>"}, {"special", true}}}}};
-    model_test::write_file(p, j.dump());
-    return p.string();
+    return rollout_test::write_tokenizer(dir, rollout_test::byte_tokenizer_json());
 }
 
 // A CausalLm that "generates" fixed assistant turns: the logits of a row put all the mass
@@ -522,18 +502,10 @@ TEST(RolloutCli, TinyQwen3RolloutsScoreAsReward) {
     ASSERT_EQ(run_cli("synth --out " + (dir / "ds").string() + " --count 2 --parts 2-3 --seed 5").status, 0);
     const std::string base = "rollout --model " + model + " --tokenizer " + tok + " --dataset " + (dir / "ds").string() +
                              " --samples 2 --max-new 10 --temperature 50 --device cpu --input-ids";
-    ASSERT_EQ(run_cli(base + " --seed 7 --score --out " + (dir / "a.jsonl").string()).status, 0);
-    ASSERT_EQ(run_cli(base + " --seed 7 --out " + (dir / "b.jsonl").string()).status, 0);
-    ASSERT_EQ(run_cli(base + " --seed 8 --out " + (dir / "c.jsonl").string()).status, 0);
-    const std::string a = model::read_text_file((dir / "a.jsonl").string());
-    EXPECT_EQ(a, model::read_text_file((dir / "b.jsonl").string()));
-    EXPECT_NE(a, model::read_text_file((dir / "c.jsonl").string()));
-
-    LoadOptions lo;
-    lo.load_meshes = false;
-    const Dataset ds = load_dataset((dir / "ds").string(), lo);
-    const auto lines = test::json_lines(a);
-    ASSERT_EQ(lines.size(), 4u);
+    rollout_test::SeededRollouts runs;
+    ASSERT_NO_FATAL_FAILURE(rollout_test::run_seeded(run_cli, base, dir, "", 4, runs));
+    const Dataset& ds = runs.ds;
+    const auto& lines = runs.lines;
     const model::BpeTokenizer bt = model::BpeTokenizer::from_file(tok);
     for (size_t i = 0; i < lines.size(); ++i) {
         const json& j = lines[i];
@@ -562,10 +534,8 @@ TEST(RolloutCli, TinyQwen3RolloutsScoreAsReward) {
             EXPECT_NE(bt.decode(j["input_ids"][t].get<std::vector<int>>()).find("<|im_start|>user\n"), std::string::npos);
     }
     // `cadmate reward` on the file gives --score's rewards, byte for byte.
-    const auto rw = run_cli("reward --dataset " + (dir / "ds").string() + " --rollouts " + (dir / "a.jsonl").string());
-    ASSERT_EQ(rw.status, 0);
-    EXPECT_EQ(rw.out, model::read_text_file((dir / "a.rewards.jsonl").string()));
-    const auto rewards = test::json_lines(rw.out);
+    std::vector<json> rewards;
+    ASSERT_NO_FATAL_FAILURE(rollout_test::expect_reward_as_score(run_cli, dir, rewards));
     ASSERT_EQ(rewards.size(), 4u);
     for (const auto& r : rewards) {
         EXPECT_TRUE(r["reward"].is_number());

@@ -24,6 +24,7 @@
 #include "model/vl/qwen3vl_lm.hpp"
 #include "model/vl/vl_message_encoder.hpp"
 #include "model_test_util.hpp"
+#include "rollout_test_util.hpp"
 #include "vl_test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -40,21 +41,11 @@ std::string fixture_dir() { return model_test::source_path("tests/fixtures/qwen3
 // specials at `image` (the pad), then video, vision_start, vision_end; `drop_end` leaves
 // <|vision_end|> out.
 std::string vl_tokenizer_json(int image = kImage, bool drop_end = false) {
-    json vocab = json::object();
-    for (int b = 0; b < 256; ++b) vocab[model::byte_to_unicode(static_cast<std::uint8_t>(b))] = b;
-    json added = {{{"id", 256}, {"content", "<|im_start|>"}, {"special", true}},
-                  {{"id", 257}, {"content", "<|im_end|>"}, {"special", true}},
-                  {{"id", 258}, {"content", "<|endoftext|>"}, {"special", true}},
-                  {{"id", image}, {"content", "<|image_pad|>"}, {"special", true}},
+    json extra = {{{"id", image}, {"content", "<|image_pad|>"}, {"special", true}},
                   {{"id", kVideo}, {"content", "<|video_pad|>"}, {"special", true}},
                   {{"id", kStart}, {"content", "<|vision_start|>"}, {"special", true}}};
-    if (!drop_end) added.push_back({{"id", kEnd}, {"content", "<|vision_end|>"}, {"special", true}});
-    return json{{"normalizer", nullptr},
-                {"pre_tokenizer", {{"type", "ByteLevel"}, {"add_prefix_space", false}, {"use_regex", true}}},
-                {"decoder", {{"type", "ByteLevel"}}},
-                {"model", {{"type", "BPE"}, {"vocab", vocab}, {"merges", json::array()}}},
-                {"added_tokens", added}}
-        .dump();
+    if (!drop_end) extra.push_back({{"id", kEnd}, {"content", "<|vision_end|>"}, {"special", true}});
+    return rollout_test::byte_tokenizer_json(extra);
 }
 
 model::BpeTokenizer vl_tokenizer(int image = kImage, bool drop_end = false) {
@@ -223,24 +214,15 @@ test::CliRun run_cli(const std::string& args) { return test::run_cli(args, "cadm
 TEST(RolloutCli, TinyQwen3VlVisionRolloutsScoreAsReward) {
     REQUIRE_VL_FIXTURE();
     const auto dir = model_test::temp_dir("rollout_vl_cli");
-    const std::string tok = (dir / "tokenizer.json").string();
-    model_test::write_file(tok, vl_tokenizer_json());
+    const std::string tok = rollout_test::write_tokenizer(dir, vl_tokenizer_json());
     ASSERT_EQ(run_cli("synth --out " + (dir / "ds").string() + " --count 2 --parts 2-3 --seed 5").status, 0);
     // No --mode: a Qwen3-VL checkpoint runs in vision mode. 64-pixel views: 4 tokens an image.
     const std::string base = "rollout --model " + fixture_dir() + " --tokenizer " + tok + " --dataset " +
                              (dir / "ds").string() + " --samples 2 --max-new 10 --temperature 50 --size 64 --input-ids";
-    ASSERT_EQ(run_cli(base + " --seed 7 --score --out " + (dir / "a.jsonl").string()).status, 0);
-    ASSERT_EQ(run_cli(base + " --seed 7 --device cpu --out " + (dir / "b.jsonl").string()).status, 0);
-    ASSERT_EQ(run_cli(base + " --seed 8 --out " + (dir / "c.jsonl").string()).status, 0);
-    const std::string a = model::read_text_file((dir / "a.jsonl").string());
-    EXPECT_EQ(a, model::read_text_file((dir / "b.jsonl").string()));
-    EXPECT_NE(a, model::read_text_file((dir / "c.jsonl").string()));
-
-    LoadOptions lo;
-    lo.load_meshes = false;
-    const Dataset ds = load_dataset((dir / "ds").string(), lo);
-    const auto lines = test::json_lines(a);
-    ASSERT_EQ(lines.size(), 4u);
+    rollout_test::SeededRollouts runs;
+    ASSERT_NO_FATAL_FAILURE(rollout_test::run_seeded(run_cli, base, dir, " --device cpu", 4, runs));
+    const Dataset& ds = runs.ds;
+    const auto& lines = runs.lines;
     const model::BpeTokenizer bt = model::BpeTokenizer::from_file(tok);
     size_t later_turns = 0;
     for (size_t i = 0; i < lines.size(); ++i) {
@@ -275,10 +257,9 @@ TEST(RolloutCli, TinyQwen3VlVisionRolloutsScoreAsReward) {
     }
     EXPECT_GT(later_turns, 0u);  // the images of a later turn were appended to live sequences
     // `cadmate reward` on the file gives --score's rewards, byte for byte.
-    const auto rw = run_cli("reward --dataset " + (dir / "ds").string() + " --rollouts " + (dir / "a.jsonl").string());
-    ASSERT_EQ(rw.status, 0);
-    EXPECT_EQ(rw.out, model::read_text_file((dir / "a.rewards.jsonl").string()));
-    EXPECT_EQ(test::json_lines(rw.out).size(), 4u);
+    std::vector<json> rewards;
+    ASSERT_NO_FATAL_FAILURE(rollout_test::expect_reward_as_score(run_cli, dir, rewards));
+    EXPECT_EQ(rewards.size(), 4u);
     fs::remove_all(dir);
 }
 #endif
@@ -286,8 +267,7 @@ TEST(RolloutCli, TinyQwen3VlVisionRolloutsScoreAsReward) {
 TEST(RolloutCli, Qwen3VlTextModeAndRefusedFlags) {
     REQUIRE_VL_FIXTURE();
     const auto dir = model_test::temp_dir("rollout_vl_flags");
-    const std::string tok = (dir / "tokenizer.json").string();
-    model_test::write_file(tok, vl_tokenizer_json());
+    const std::string tok = rollout_test::write_tokenizer(dir, vl_tokenizer_json());
     ASSERT_EQ(run_cli("synth --out " + (dir / "ds").string() + " --count 1 --parts 2-2 --seed 1").status, 0);
     const std::string base = "rollout --model " + fixture_dir() + " --dataset " + (dir / "ds").string() +
                              " --samples 1 --max-new 4 --max-turns 2 --greedy --out " + (dir / "o.jsonl").string();

@@ -46,6 +46,15 @@ std::vector<ImageFeatures> split_vision_output(const VisionOutput& out, std::spa
     return images;
 }
 
+std::vector<float> forward_vl_rows(const Qwen3Cpu& text, const VlRowPlan& plan, std::span<const int> out_rows,
+                                   const std::function<KVCache&(int)>& cache_of) {
+    std::vector<ForwardRow> rows;
+    rows.reserve(plan.rows.size());
+    for (const VlRowPlan::Row& r : plan.rows) rows.push_back({&cache_of(r.seq), r.slot, r.pos, r.token, r.embed});
+    const DeepstackInput ds{plan.deepstack_rows, plan.deepstack_levels, plan.deepstack.data()};
+    return text.forward(rows, out_rows, plan.deepstack_levels > 0 ? &ds : nullptr);
+}
+
 Qwen3VLCpu::Qwen3VLCpu(Qwen3VLConfig config, Qwen3Weights text) : config_(std::move(config)), text_(std::move(text)) {
     if (text_.config().mrope_section != config_.text.mrope_section)
         throw ModelError("Qwen3VLCpu: the text weights' config has no (or another) mrope_section");
@@ -75,12 +84,9 @@ std::vector<float> Qwen3VLCpu::forward(std::span<const Chunk> chunks, std::span<
         plan_chunks.push_back({it->second, ch.ids, ch.images});
     }
     const VlRowPlan plan = plan_vl_rows(plan_chunks, before, vision_tokens(), config_.text.hidden_size);
-    std::vector<ForwardRow> rows;
-    rows.reserve(plan.rows.size());
-    for (const VlRowPlan::Row& r : plan.rows)
-        rows.push_back({&seq_of[static_cast<std::size_t>(r.seq)]->cache, r.slot, r.pos, r.token, r.embed});
-    const DeepstackInput ds{plan.deepstack_rows, plan.deepstack_levels, plan.deepstack.data()};
-    std::vector<float> logits = text_.forward(rows, out_rows, plan.deepstack_levels > 0 ? &ds : nullptr);
+    std::vector<float> logits = forward_vl_rows(text_, plan, out_rows, [&](int k) -> KVCache& {
+        return seq_of[static_cast<std::size_t>(k)]->cache;
+    });
     for (const auto& [k, st] : plan.after) seq_of[static_cast<std::size_t>(k)]->rope_delta = st.rope_delta;
     return logits;
 }

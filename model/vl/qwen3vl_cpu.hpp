@@ -14,6 +14,7 @@
 //      Qwen3VLCpuLm (model/vl/qwen3vl_lm.hpp, the CausalLm) and queue the images there.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <span>
 #include <string>
@@ -40,6 +41,14 @@ struct ImageFeatures {
 // The vision encoder's output for several images (concatenated in grid order) split into
 // one ImageFeatures per image. ModelError when its token counts do not match the grids.
 std::vector<ImageFeatures> split_vision_output(const VisionOutput& out, std::span<const GridThw> grids, int merge);
+
+struct VlRowPlan;
+
+// Runs a plan's rows (vl_row_plan.hpp) on the CPU decoder, a row on the KV cache
+// cache_of(row.seq), with the plan's DeepStack features; logits [out_rows.size()][vocab] of
+// the listed rows. Qwen3VLCpu and the CausalLm's CPU backend (qwen3vl_lm.hpp) both run this.
+std::vector<float> forward_vl_rows(const Qwen3Cpu& text, const VlRowPlan& plan, std::span<const int> out_rows,
+                                   const std::function<KVCache&(int)>& cache_of);
 
 // A sequence: its KV cache and the rope delta its prompt's images left (0 for text only).
 struct VlSequence {

@@ -171,11 +171,7 @@ int Qwen3CpuVlBackend::length(int seq) const {
 }
 
 std::vector<float> Qwen3CpuVlBackend::forward(const VlRowPlan& plan, std::span<const int> out_rows) {
-    std::vector<ForwardRow> rows;
-    rows.reserve(plan.rows.size());
-    for (const VlRowPlan::Row& r : plan.rows) rows.push_back({&cache(r.seq), r.slot, r.pos, r.token, r.embed});
-    const DeepstackInput ds{plan.deepstack_rows, plan.deepstack_levels, plan.deepstack.data()};
-    return text_.forward(rows, out_rows, plan.deepstack_levels > 0 ? &ds : nullptr);
+    return forward_vl_rows(text_, plan, out_rows, [this](int seq) -> KVCache& { return cache(seq); });
 }
 
 }  // namespace cadmate::model
