@@ -57,31 +57,14 @@ double max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
 #if CADMATE_HAVE_CUDA
 using gpu::DeviceBuffer;
 using gpu::LmType;
+using test::bf16_round;
+using test::upload_typed;
 
 namespace {
 std::vector<float> download_f32(const DeviceBuffer& b, std::size_t n) {
     std::vector<float> v(n);
     b.download(v.data(), n * 4);
     return v;
-}
-
-// fp32 -> the nearest bf16 (ties to even), widened back: what lm_convert_from_f32 stores.
-float bf16_round(float x) {
-    std::uint32_t u;
-    std::memcpy(&u, &x, 4);
-    u += 0x7fffu + ((u >> 16) & 1u);
-    u &= 0xffff0000u;
-    std::memcpy(&x, &u, 4);
-    return x;
-}
-
-// Host values on the device as type t (bf16 through the engine's own conversion kernel).
-DeviceBuffer upload_typed(const std::vector<float>& v, LmType t) {
-    DeviceBuffer f = DeviceBuffer::from(v);
-    if (t == LmType::f32) return f;
-    DeviceBuffer out(std::max<std::size_t>(v.size() * 2, 16));
-    gpu::lm_convert_from_f32(f.as<float>(), out.data(), t, v.size(), nullptr);
-    return out;
 }
 }  // namespace
 #endif

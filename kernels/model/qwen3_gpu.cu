@@ -15,8 +15,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "kernels/common/cublas_gemm.cuh"
 #include "kernels/common/cuda_check.cuh"
 #include "kernels/common/device_buffer.hpp"
+#include "kernels/model/lm_upload.hpp"
 #include "model/common/model_error.hpp"
 #include "model/qwen3/kernels.hpp"
 #include "model/qwen3/paged_kv.hpp"
@@ -24,10 +26,6 @@
 namespace cadmate::gpu {
 
 namespace {
-
-void cublas_check(cublasStatus_t s, const char* what) {
-    if (s != CUBLAS_STATUS_SUCCESS) throw std::runtime_error(std::string("cuBLAS error in ") + what + ": status " + std::to_string(int(s)));
-}
 
 std::size_t sz(std::int64_t a, std::int64_t b) { return static_cast<std::size_t>(a) * static_cast<std::size_t>(b); }
 
@@ -105,10 +103,7 @@ struct Qwen3Gpu::Impl {
             lm_gemv(W, X, opt.dtype, rows, out, in, beta, Y, stream);
             return;
         }
-        const float alpha = 1.0f;
-        cublas_check(cublasGemmEx(blas, CUBLAS_OP_T, CUBLAS_OP_N, out, rows, in, &alpha, W, ab_type(), in, X, ab_type(),
-                                  in, &beta, Y, CUDA_R_32F, out, CUBLAS_COMPUTE_32F, CUBLAS_GEMM_DEFAULT),
-                     "cublasGemmEx");
+        gemm_xwt(blas, ab_type(), W, X, Y, out, rows, in, beta);
     }
 
     void alloc_cache() {
@@ -372,21 +367,6 @@ Qwen3Gpu::~Qwen3Gpu() {
 }
 
 namespace {
-
-// fp32 host values -> a new device buffer of type t (through an fp32 staging buffer).
-DeviceBuffer upload_as(const std::vector<float>& v, LmType t, DeviceBuffer& staging) {
-    DeviceBuffer out(std::max<std::size_t>(v.size() * lm_type_bytes(t), 16));
-    if (v.empty()) return out;
-    if (t == LmType::f32) {
-        out.upload(v.data(), v.size() * 4);
-        return out;
-    }
-    staging.reserve(v.size() * 4);
-    staging.upload(v.data(), v.size() * 4);
-    lm_convert_from_f32(staging.as<float>(), out.data(), t, v.size(), nullptr);
-    CADMATE_CUDA_CHECK(cudaDeviceSynchronize());
-    return out;
-}
 
 std::vector<float> concat(std::initializer_list<const std::vector<float>*> parts) {
     std::vector<float> out;

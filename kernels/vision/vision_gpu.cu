@@ -19,8 +19,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "kernels/common/cublas_gemm.cuh"
 #include "kernels/common/cuda_check.cuh"
 #include "kernels/common/device_buffer.hpp"
+#include "kernels/model/lm_upload.hpp"
 #include "kernels/vision/vision_kernels.hpp"
 #include "model/common/model_error.hpp"
 #include "model/qwen3/kernels.hpp"
@@ -37,11 +39,6 @@ int VisionDeviceOutput::tokens() const {
 namespace {
 
 constexpr float kLnEps = 1e-6f;  // every LayerNorm of the vision tower
-
-void cublas_check(cublasStatus_t s, const char* what) {
-    if (s != CUBLAS_STATUS_SUCCESS)
-        throw std::runtime_error(std::string("cuBLAS error in ") + what + ": status " + std::to_string(int(s)));
-}
 
 std::size_t sz(std::int64_t a, std::int64_t b) { return static_cast<std::size_t>(a) * static_cast<std::size_t>(b); }
 
@@ -76,21 +73,6 @@ void check_config(const model::Qwen3VLVisionConfig& c) {
 void check_weights(const model::Qwen3VLVisionWeights& w) {
     check_config(w.config);
     model::check_vision_weights(w);  // the upload reads each vector whole
-}
-
-// fp32 host values -> a new device buffer of type t (through an fp32 staging buffer).
-DeviceBuffer upload_as(const std::vector<float>& v, LmType t, DeviceBuffer& staging) {
-    DeviceBuffer out(std::max<std::size_t>(v.size() * lm_type_bytes(t), 16));
-    if (v.empty()) return out;
-    if (t == LmType::f32) {
-        out.upload(v.data(), v.size() * 4);
-        return out;
-    }
-    staging.reserve(v.size() * 4);
-    staging.upload(v.data(), v.size() * 4);
-    lm_convert_from_f32(staging.as<float>(), out.data(), t, v.size(), nullptr);
-    CADMATE_CUDA_CHECK(cudaDeviceSynchronize());
-    return out;
 }
 
 }  // namespace
@@ -148,12 +130,9 @@ struct Qwen3VLVisionGpu::Impl {
     std::size_t tb() const { return lm_type_bytes(dtype); }
     cudaDataType_t ab_type() const { return dtype == LmType::f32 ? CUDA_R_32F : CUDA_R_16BF; }
 
-    // Y[rows, out] (fp32) = X[rows, in] W[out, in]^T (cuBLAS is column-major: Y^T = W X^T).
+    // Y[rows, out] (fp32) = X[rows, in] W[out, in]^T.
     void gemm(const void* W, const void* X, float* Y, int out, int rows, int in) {
-        const float alpha = 1.0f, beta = 0.0f;
-        cublas_check(cublasGemmEx(blas, CUBLAS_OP_T, CUBLAS_OP_N, out, rows, in, &alpha, W, ab_type(), in, X, ab_type(),
-                                  in, &beta, Y, CUDA_R_32F, out, CUBLAS_COMPUTE_32F, CUBLAS_GEMM_DEFAULT),
-                     "cublasGemmEx");
+        gemm_xwt(blas, ab_type(), W, X, Y, out, rows, in, 0.0f);
     }
 
     // A patch merger over x [N, H] into dst [N / merge^2, out] fp32.
