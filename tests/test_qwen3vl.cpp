@@ -228,6 +228,9 @@ TEST(Qwen3VlConfig, BadConfigsNameTheField) {
     j["image_token_id"] = 300;
     expect(j, "image_token_id");
     j = good_config();
+    j.erase("vision_start_token_id");  // the default 151652 is outside this vocab of 300
+    expect(j, "'vision_start_token_id' is absent");
+    j = good_config();
     j["vision_end_token_id"] = 292;
     expect(j, "token ids must differ");
     j = good_config();

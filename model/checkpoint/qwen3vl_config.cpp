@@ -10,7 +10,14 @@ namespace cadmate::model {
 namespace {
 
 int token_id(const nlohmann::json& j, const char* key, const std::string& label, int def, int vocab) {
-    if (!j.contains(key) || j[key].is_null()) return def;
+    if (!j.contains(key) || j[key].is_null()) {
+        // transformers' default is Qwen3-VL's own id: outside a smaller vocab it would index
+        // past the embedding table, so it is held to the same range (found by fuzz_vl_config).
+        if (def >= vocab)
+            throw ModelError(label + ": '" + key + "' is absent and its default " + std::to_string(def) +
+                             " is outside vocab_size = " + std::to_string(vocab));
+        return def;
+    }
     const auto& v = j[key];
     if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() >= vocab)
         throw ModelError(label + ": '" + key + "' must be a token id in [0, vocab_size = " + std::to_string(vocab) + ")");
