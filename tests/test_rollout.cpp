@@ -554,7 +554,7 @@ TEST(RolloutCli, BadFlagsAreUsageErrors) {
     for (const char* bad : {" --samples 0", " --max-new 0", " --max-turns -1", " --top-p 1.5", " --temperature 0",
                             " --top-k -2", " --mode pictures", " --eps 0.1", " --collisions on", " --rewards-out x.jsonl",
                             " --assemblies no-such-assembly", " --mode vision", " --mode vision --size 100", " --batch -1",
-                            " --device tpu"})
+                            " --device tpu", " --random-weights 1"})  // (random weights: CUDA only)
         EXPECT_EQ(run_cli(base + bad).status, 2) << bad;
     EXPECT_EQ(run_cli("rollout --dataset " + (dir / "ds").string() + " --out x.jsonl").status, 2);  // no --model
     EXPECT_EQ(run_cli("rollout --model /nonexistent --dataset " + (dir / "ds").string() + " --out " +
