@@ -601,7 +601,7 @@ TEST(Qwen3Gpu, Qwen3VlTextMatchesTransformersGolden) {
     const std::string dir = model_test::source_path("tests/fixtures/qwen3vl-tiny");
     ASSERT_TRUE(std::filesystem::exists(dir + "/golden.json")) << dir;
     const model::Qwen3VLConfig cfg = model::load_qwen3vl_config(dir + "/config.json");
-    const model::Qwen3Weights w = model::load_qwen3_weights(model::Checkpoint(dir, cfg.text), "model.language_model.");
+    const model::Qwen3Weights w = model::load_qwen3vl_text_weights(dir, cfg);
     const auto j = nlohmann::json::parse(model::read_text_file(dir + "/golden.json"));
     const int V = cfg.text.vocab_size, H = cfg.text.hidden_size;
     for (const int max_rows : {2048, 7}) {
@@ -682,7 +682,7 @@ TEST(Qwen3Gpu, Qwen3VlCausalLmOnTheGpuGeneratesTheGoldenTokens) {
     const std::string dir = vl_test::fixture_dir();
     ASSERT_TRUE(std::filesystem::exists(dir + "/golden.json")) << dir;
     const model::Qwen3VLConfig cfg = model::load_qwen3vl_config(dir + "/config.json");
-    const model::Qwen3Weights w = model::load_qwen3_weights(model::Checkpoint(dir, cfg.text), "model.language_model.");
+    const model::Qwen3Weights w = model::load_qwen3vl_text_weights(dir, cfg);
     const auto g = nlohmann::json::parse(model::read_text_file(dir + "/golden.json"));
     const auto all = vl_test::golden_images(g);
     gpu::Qwen3GpuOptions opt;

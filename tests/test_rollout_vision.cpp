@@ -35,7 +35,7 @@ namespace {
 
 constexpr int kImage = 290, kVideo = 291, kStart = 292, kEnd = 293;  // the fixture's config.json
 
-std::string fixture_dir() { return model_test::source_path("tests/fixtures/qwen3vl-tiny"); }
+using cadmate::vl_test::fixture_dir;
 
 // Bytes are ids 0..255 (no merges), the ChatML specials 256..258 and Qwen3-VL's vision
 // specials at `image` (the pad), then video, vision_start, vision_end; `drop_end` leaves

@@ -144,15 +144,15 @@ RolloutModel load_model(const RolloutArgs& a, bool vl, const model::BpeTokenizer
     // The vision encoder on the same GPU, in the decoder's precision (random weights too, from
     // the seed's own stream: the decoder's tensors are numbered from seed * 1000003).
     const gpu::LmType vt = m.vl.fp32 ? gpu::LmType::f32 : gpu::LmType::bf16;
-    if (m.vl.cuda && a.random_weights)
-        m.vision = gpu::Qwen3VLVisionGpu::random(c.vision, vt, *a.random_weights ^ 0x5649534fu);
-    else if (m.vl.cuda)
-        m.vision = std::make_unique<gpu::Qwen3VLVisionGpu>(
-            model::load_vision_weights(model::Checkpoint(a.model, c.text), c.vision), vt);
+    if (m.vl.cuda && a.random_weights) m.vision = gpu::Qwen3VLVisionGpu::random(c.vision, vt, *a.random_weights ^ 0x5649534fu);
 #endif
-    if (!m.vision)
-        m.vision = std::make_unique<model::Qwen3VLVisionCpu>(
-            model::load_vision_weights(model::Checkpoint(a.model, c.text), c.vision));
+    if (!m.vision) {
+        model::Qwen3VLVisionWeights vw = model::load_vision_weights(model::Checkpoint(a.model, c.text), c.vision);
+#if CADMATE_HAVE_CUDA
+        if (m.vl.cuda) m.vision = std::make_unique<gpu::Qwen3VLVisionGpu>(vw, vt);
+#endif
+        if (!m.vision) m.vision = std::make_unique<model::Qwen3VLVisionCpu>(std::move(vw));
+    }
     const model::ImageProcessorConfig pre =
         model::load_image_processor_config(a.model + "/preprocessor_config.json");
     m.encoder = std::make_unique<model::Qwen3VLMessageEncoder>(tok, c, *m.vision, pre, *m.vl.lm, tok_path);

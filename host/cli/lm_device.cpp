@@ -43,23 +43,18 @@ LoadedVlLm load_vl_lm(const std::string& dir, const std::string& device_flag, co
         return out;
     }
 #if CADMATE_HAVE_CUDA
+    // auto: fp32 when the checkpoint's embedding is stored in fp32 (the golden fixtures), else
+    // bf16 (random weights too: the precision a real checkpoint's speed is measured in).
     bool fp32 = dtype_flag == "fp32";
-    std::unique_ptr<gpu::Qwen3Gpu> text;
-    gpu::Qwen3GpuOptions opt;
-    if (random) {  // auto: bf16, the precision the speed of a real checkpoint is measured in
-        opt.dtype = fp32 ? gpu::LmType::f32 : gpu::LmType::bf16;
-        text = gpu::Qwen3Gpu::random(out.config.text, opt, *random);
-    } else {
-        const model::Qwen3Weights w = model::load_qwen3vl_text_weights(dir, out.config);
-        // auto: fp32 when the checkpoint's embedding is stored in fp32 (the golden fixtures), else bf16.
+    if (!random && dtype_flag == "auto") {
         const model::Checkpoint ckpt(dir, out.config.text);
-        const bool nested = ckpt.has("model.language_model.embed_tokens.weight");
-        if (dtype_flag == "auto")
-            fp32 = ckpt.tensor(nested ? "model.language_model.embed_tokens.weight" : "model.embed_tokens.weight")
-                       .dtype == model::DType::F32;
-        opt.dtype = fp32 ? gpu::LmType::f32 : gpu::LmType::bf16;
-        text = std::make_unique<gpu::Qwen3Gpu>(w, opt);
+        fp32 = ckpt.tensor(model::qwen3vl_text_prefix(ckpt) + "embed_tokens.weight").dtype == model::DType::F32;
     }
+    gpu::Qwen3GpuOptions opt;
+    opt.dtype = fp32 ? gpu::LmType::f32 : gpu::LmType::bf16;
+    std::unique_ptr<gpu::Qwen3Gpu> text =
+        random ? gpu::Qwen3Gpu::random(out.config.text, opt, *random)
+               : std::make_unique<gpu::Qwen3Gpu>(model::load_qwen3vl_text_weights(dir, out.config), opt);
     out.backend = std::make_unique<gpu::Qwen3GpuVlBackend>(*text);
     out.gpu_text = std::move(text);
     out.lm = std::make_unique<model::Qwen3VLLm>(out.config, *out.backend);

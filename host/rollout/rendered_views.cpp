@@ -66,10 +66,15 @@ model::StateImages RenderedViews::draw(SceneRenderer& r, const Assembly& a, cons
     return out;
 }
 
+const model::StateImages* RenderedViews::cached(const Key& key) const {
+    if (const auto it = prefetched_.find(key); it != prefetched_.end()) return &it->second;
+    if (const auto it = recent_.find(key); it != recent_.end()) return &it->second;
+    return nullptr;
+}
+
 model::StateImages RenderedViews::views(const Assembly& a, const std::vector<Pose>& poses) {
     Key key = std::make_pair(&a, poses);
-    if (const auto it = prefetched_.find(key); it != prefetched_.end()) return it->second;
-    if (const auto it = recent_.find(key); it != recent_.end()) return it->second;
+    if (const model::StateImages* hit = cached(key)) return *hit;
     scene(a);
     model::StateImages out = draw(renderer_, a, poses);
     ++states_drawn_;
@@ -84,12 +89,8 @@ void RenderedViews::prefetch(const std::vector<StateRequest>& states) {
     for (const StateRequest& s : states) {
         Key key = std::make_pair(s.assembly, s.poses);
         if (ready.count(key)) continue;
-        if (const auto it = prefetched_.find(key); it != prefetched_.end()) {
-            ready.emplace(key, it->second);
-            continue;
-        }
-        if (const auto it = recent_.find(key); it != recent_.end()) {
-            ready.emplace(key, it->second);
+        if (const model::StateImages* hit = cached(key)) {
+            ready.emplace(key, *hit);
             continue;
         }
         scene(*s.assembly);  // (scenes_ is only read by the threads below)

@@ -36,6 +36,8 @@ public:
 private:
     using Key = std::pair<const Assembly*, std::vector<Pose>>;
     const AssemblyScene& scene(const Assembly& a);
+    // Views already drawn (by the last prefetch or recently by views()), or null.
+    const model::StateImages* cached(const Key& key) const;
     model::StateImages draw(SceneRenderer& r, const Assembly& a, const std::vector<Pose>& poses) const;
     RenderOptions options_;
     int threads_;

@@ -21,7 +21,6 @@
 
 namespace cadmate::model {
 
-
 class Qwen3VLVisionCpu final : public VisionEncoder {
 public:
     explicit Qwen3VLVisionCpu(Qwen3VLVisionWeights weights);

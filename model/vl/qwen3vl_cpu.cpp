@@ -9,12 +9,14 @@
 
 namespace cadmate::model {
 
+std::string qwen3vl_text_prefix(const Checkpoint& ckpt) {
+    const bool nested = ckpt.has("model.language_model.embed_tokens.weight") || !ckpt.has("model.embed_tokens.weight");
+    return nested ? "model.language_model." : "model.";
+}
+
 Qwen3Weights load_qwen3vl_text_weights(const std::string& dir, const Qwen3VLConfig& c) {
     const Checkpoint ckpt(dir, c.text);
-    // transformers writes model.language_model.*; checkpoints from before the Qwen2-VL
-    // refactor put the decoder at model.*.
-    const bool nested = ckpt.has("model.language_model.embed_tokens.weight") || !ckpt.has("model.embed_tokens.weight");
-    return load_qwen3_weights(ckpt, nested ? "model.language_model." : "model.");
+    return load_qwen3_weights(ckpt, qwen3vl_text_prefix(ckpt));
 }
 
 std::vector<ImageFeatures> split_vision_output(const VisionOutput& out, std::span<const GridThw> grids, int merge) {

@@ -27,8 +27,13 @@
 
 namespace cadmate::model {
 
-// The text tensors of a Qwen3-VL checkpoint directory (model.language_model.*, or the older
-// model.* layout, and lm_head.weight) with the config's text shapes.
+class Checkpoint;
+
+// Where a Qwen3-VL checkpoint keeps its text decoder: "model.language_model." (transformers)
+// or "model." (checkpoints from before the Qwen2-VL refactor).
+std::string qwen3vl_text_prefix(const Checkpoint& ckpt);
+// The text tensors of a Qwen3-VL checkpoint directory (under that prefix, and lm_head.weight)
+// with the config's text shapes.
 Qwen3Weights load_qwen3vl_text_weights(const std::string& dir, const Qwen3VLConfig& c);
 
 // One image's vision-encoder output.
