@@ -1,20 +1,22 @@
 // Skipping GPU tests where they cannot run (CI has no GPU): REQUIRE_GPU() at the top of a
-// test skips it with the reason. Also what the model-kernel tests share: bf16 rounding and,
-// with CUDA, host values uploaded as the model's storage type.
+// test skips it with the reason. Also what the model-kernel tests share: seeded noise, the
+// largest difference, bf16 rounding and, with CUDA, host values uploaded as the model's
+// storage type.
 #pragma once
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <random>
 #include <string>
+#include <vector>
 
 #include "device/device_select.hpp"
 #if CADMATE_HAVE_CUDA
-#include <algorithm>
-#include <cstddef>
-#include <vector>
-
 #include "kernels/common/device_buffer.hpp"
 #include "kernels/model/lm_kernels.hpp"
 #endif
@@ -36,6 +38,23 @@ inline float bf16_round(float x) {
     u &= 0xffff0000u;
     std::memcpy(&x, &u, 4);
     return x;
+}
+
+// Seeded normal noise: the kernel twins' random inputs.
+inline std::vector<float> randn(std::size_t n, unsigned seed, float scale = 1.0f) {
+    std::mt19937 g(seed);
+    std::normal_distribution<float> d(0.0f, scale);
+    std::vector<float> v(n);
+    for (auto& x : v) x = d(g);
+    return v;
+}
+
+// Largest |a - b| (1e300 when the sizes differ, so a size mismatch fails any tolerance).
+inline double max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
+    if (a.size() != b.size()) return 1e300;
+    double m = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(double(a[i]) - double(b[i])));
+    return m;
 }
 
 #if CADMATE_HAVE_CUDA

@@ -35,24 +35,8 @@
 #endif
 
 using namespace cadmate;
-
-namespace {
-
-std::vector<float> randn(std::size_t n, unsigned seed, float scale = 1.0f) {
-    std::mt19937 g(seed);
-    std::normal_distribution<float> d(0.0f, scale);
-    std::vector<float> v(n);
-    for (auto& x : v) x = d(g);
-    return v;
-}
-
-double max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
-    double m = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(double(a[i]) - double(b[i])));
-    return a.size() == b.size() ? m : 1e300;
-}
-
-}  // namespace
+using test::max_abs_diff;
+using test::randn;
 
 #if CADMATE_HAVE_CUDA
 using gpu::DeviceBuffer;

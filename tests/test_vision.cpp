@@ -22,7 +22,9 @@
 #include "model/vision/vision_encoder_cpu.hpp"
 #include "model/vision/vision_kernels.hpp"
 #include "model/vision/vision_positions.hpp"
+#include "gpu_test_util.hpp"
 #include "model_test_util.hpp"
+#include "vl_test_util.hpp"
 
 #ifdef CADMATE_HAVE_RENDER
 #include "render/png_io.hpp"
@@ -30,6 +32,8 @@
 
 using namespace cadmate::model;
 using cadmate::model_test::source_path;
+using cadmate::test::max_abs_diff;
+namespace vl_test = cadmate::vl_test;
 
 namespace {
 
@@ -105,25 +109,6 @@ Rgb fixture_rgb(const std::string& png_name, int width, int height) {
 
 // The script's SIZES (height, width) per image index.
 constexpr int kSizes[3][2] = {{64, 64}, {64, 96}, {50, 70}};
-
-std::vector<float> flatten(const nlohmann::json& rows) {
-    std::vector<float> out;
-    for (const auto& r : rows)
-        for (const auto& v : r) out.push_back(v.get<float>());
-    return out;
-}
-
-double max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
-    EXPECT_EQ(a.size(), b.size());
-    double m = 0;
-    for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) m = std::max(m, std::abs(double(a[i]) - b[i]));
-    return m;
-}
-
-GridThw grid_of(const nlohmann::json& im) {
-    const auto g = im.at("grid_thw").get<std::vector<int>>();
-    return {g[0], g[1], g[2]};
-}
 
 }  // namespace
 
@@ -368,12 +353,12 @@ TEST(VisionPreprocess, PixelValuesMatchTransformers) {
         const auto& im = images[i];
         const Rgb rgb = fixture_rgb(im["file"], kSizes[i][1], kSizes[i][0]);
         const PixelValues pv = preprocess_image(rgb.view(), fx->proc);
-        const GridThw g = grid_of(im);
+        const GridThw g = vl_test::grid_of(im);
         ASSERT_EQ(pv.grids.size(), 1u);
         EXPECT_EQ(pv.grids[0].t, g.t);
         EXPECT_EQ(pv.grids[0].h, g.h);
         EXPECT_EQ(pv.grids[0].w, g.w);
-        const double diff = max_abs_diff(pv.data, flatten(im["pixel_values"]));
+        const double diff = max_abs_diff(pv.data, vl_test::floats2d(im["pixel_values"]));
         // Images 0 and 1 are not resized; image 2 (50x70 -> 64x64) goes through the
         // reproduced torchvision fixed-point bicubic, bytes identical to torch's.
         EXPECT_LT(diff, 1e-5) << im["file"];
@@ -381,7 +366,7 @@ TEST(VisionPreprocess, PixelValuesMatchTransformers) {
             // Pillow's 22-bit weights round some pixels differently: one 8-bit level at most
             // (2/255 after normalising with std 0.5).
             const PixelValues pil = preprocess_image(rgb.view(), fx->proc, BicubicFlavor::Pillow);
-            const double d = max_abs_diff(pil.data, flatten(im["pixel_values"]));
+            const double d = max_abs_diff(pil.data, vl_test::floats2d(im["pixel_values"]));
             EXPECT_LT(d, 2.0 / 255 + 1e-5);
             EXPECT_GT(d, 1e-3);  // measured: the flavours do differ on this image
             std::printf("image2: torchvision flavour max |diff| %.3g, Pillow flavour %.3g\n", diff, d);
@@ -510,17 +495,17 @@ TEST(VisionEncoder, EmbedsAndDeepstackMatchTransformers) {
     REQUIRE_FIXTURE();
     const auto& enc = fixture_encoder();
     for (const auto& im : fx->golden.at("images")) {
-        const GridThw g = grid_of(im);
-        const std::vector<float> pv = flatten(im["pixel_values"]);
+        const GridThw g = vl_test::grid_of(im);
+        const std::vector<float> pv = vl_test::floats2d(im["pixel_values"]);
         const VisionOutput out = enc.forward(pv, std::span(&g, 1));
         ASSERT_EQ(out.tokens_per_image, (std::vector<int>{static_cast<int>(g.patches() / 4)}));
         EXPECT_EQ(out.out_hidden, 64);
-        const double de = max_abs_diff(out.embeds, flatten(im["embeds"]));
+        const double de = max_abs_diff(out.embeds, vl_test::floats2d(im["embeds"]));
         EXPECT_LT(de, 1e-4) << im["file"];
         ASSERT_EQ(out.deepstack.size(), im["deepstack"].size());
         double dd = 0;
         for (std::size_t k = 0; k < out.deepstack.size(); ++k)
-            dd = std::max(dd, max_abs_diff(out.deepstack[k], flatten(im["deepstack"][k])));
+            dd = std::max(dd, max_abs_diff(out.deepstack[k], vl_test::floats2d(im["deepstack"][k])));
         EXPECT_LT(dd, 1e-4) << im["file"];
         std::printf("%s: embeds max |diff| %.3g, deepstack %.3g\n", im["file"].get<std::string>().c_str(), de, dd);
     }
@@ -534,7 +519,7 @@ TEST(VisionEncoder, FromPixelsToEmbeds) {
         const Rgb rgb = fixture_rgb(images[i]["file"], kSizes[i][1], kSizes[i][0]);
         const PixelValues pv = preprocess_image(rgb.view(), fx->proc);
         const VisionOutput out = fixture_encoder().forward(pv.data, pv.grids);
-        EXPECT_LT(max_abs_diff(out.embeds, flatten(images[i]["embeds"])), 1e-4) << i;
+        EXPECT_LT(max_abs_diff(out.embeds, vl_test::floats2d(images[i]["embeds"])), 1e-4) << i;
     }
 }
 

@@ -28,6 +28,7 @@
 #include "model/vision/vision_positions.hpp"
 #include "model/vision/vision_weights.hpp"
 #include "model_test_util.hpp"
+#include "vl_test_util.hpp"
 
 #if CADMATE_HAVE_CUDA
 #include <cuda_runtime.h>
@@ -45,24 +46,11 @@ using model::GridThw;
 using gpu::DeviceBuffer;
 using gpu::LmType;
 using test::bf16_round;
+using test::max_abs_diff;
+using test::randn;
 using test::upload_typed;
 
 namespace {
-
-std::vector<float> randn(std::size_t n, unsigned seed, float scale = 1.0f) {
-    std::mt19937 g(seed);
-    std::normal_distribution<float> d(0.0f, scale);
-    std::vector<float> v(n);
-    for (auto& x : v) x = d(g);
-    return v;
-}
-
-double max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
-    if (a.size() != b.size()) return 1e300;
-    double m = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(double(a[i]) - double(b[i])));
-    return m;
-}
 
 double max_abs(const std::vector<float>& a) {
     double m = 0;
@@ -126,18 +114,6 @@ const Fixture& fixture() {
         return x;
     }();
     return f;
-}
-
-std::vector<float> flatten(const nlohmann::json& rows) {
-    std::vector<float> out;
-    for (const auto& r : rows)
-        for (const auto& v : r) out.push_back(v.get<float>());
-    return out;
-}
-
-GridThw grid_of(const nlohmann::json& im) {
-    const auto g = im.at("grid_thw").get<std::vector<int>>();
-    return {g[0], g[1], g[2]};
 }
 
 std::vector<float> download_f32(const float* dev, std::size_t n) {
@@ -342,17 +318,17 @@ TEST(VisionGpu, Fp32MatchesTransformersGoldenAndTheCpu) {
     std::vector<std::vector<float>> all_ds(2);
     std::vector<GridThw> all_grids;
     for (const auto& im : fx.golden.at("images")) {
-        const GridThw g = grid_of(im);
-        const std::vector<float> pv = flatten(im["pixel_values"]);
+        const GridThw g = vl_test::grid_of(im);
+        const std::vector<float> pv = vl_test::floats2d(im["pixel_values"]);
         const model::VisionOutput out = enc.forward(pv, std::span(&g, 1));
         ASSERT_EQ(out.tokens_per_image, (std::vector<int>{static_cast<int>(g.patches() / 4)}));
         EXPECT_EQ(out.out_hidden, 64);
-        const double de = max_abs_diff(out.embeds, flatten(im["embeds"]));
+        const double de = max_abs_diff(out.embeds, vl_test::floats2d(im["embeds"]));
         EXPECT_LT(de, 1e-4) << im["file"];
         ASSERT_EQ(out.deepstack.size(), im["deepstack"].size());
         double dd = 0;
         for (std::size_t k = 0; k < out.deepstack.size(); ++k)
-            dd = std::max(dd, max_abs_diff(out.deepstack[k], flatten(im["deepstack"][k])));
+            dd = std::max(dd, max_abs_diff(out.deepstack[k], vl_test::floats2d(im["deepstack"][k])));
         EXPECT_LT(dd, 1e-4) << im["file"];
         const model::VisionOutput c = cpu.forward(pv, std::span(&g, 1));
         double dc = max_abs_diff(out.embeds, c.embeds);
@@ -362,10 +338,10 @@ TEST(VisionGpu, Fp32MatchesTransformersGoldenAndTheCpu) {
                     im["file"].get<std::string>().c_str(), de, dd, dc);
         all_pv.insert(all_pv.end(), pv.begin(), pv.end());
         all_grids.push_back(g);
-        const auto e = flatten(im["embeds"]);
+        const auto e = vl_test::floats2d(im["embeds"]);
         all_embeds.insert(all_embeds.end(), e.begin(), e.end());
         for (std::size_t k = 0; k < 2; ++k) {
-            const auto d = flatten(im["deepstack"][k]);
+            const auto d = vl_test::floats2d(im["deepstack"][k]);
             all_ds[k].insert(all_ds[k].end(), d.begin(), d.end());
         }
     }
@@ -415,9 +391,9 @@ TEST(VisionGpu, Bf16StaysNearFp32) {
     std::vector<float> pv;
     std::vector<GridThw> grids;
     for (const auto& im : fx.golden.at("images")) {
-        const auto p = flatten(im["pixel_values"]);
+        const auto p = vl_test::floats2d(im["pixel_values"]);
         pv.insert(pv.end(), p.begin(), p.end());
-        grids.push_back(grid_of(im));
+        grids.push_back(vl_test::grid_of(im));
     }
     const model::VisionOutput x = a.forward(pv, grids), y = b.forward(pv, grids);
     // bf16 keeps 8 mantissa bits: a few 1e-3 relative per rounding, through 3 blocks and a merger.

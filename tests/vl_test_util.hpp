@@ -1,5 +1,5 @@
 // The tiny Qwen3-VL fixture (tests/fixtures/qwen3vl-tiny, scripts/make_qwen3vl_fixture.py):
-// its directory and golden.json's vision outputs as ImageFeatures.
+// its directory, golden.json's arrays and grids, and its vision outputs as ImageFeatures.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -19,6 +19,12 @@ inline std::vector<float> floats2d(const nlohmann::json& a) {
     for (const auto& row : a)
         for (const auto& x : row) out.push_back(x.get<float>());
     return out;
+}
+
+// An image entry's "grid_thw".
+inline model::GridThw grid_of(const nlohmann::json& im) {
+    const auto g = im.at("grid_thw").get<std::vector<int>>();
+    return {g.at(0), g.at(1), g.at(2)};
 }
 
 // golden.json's images[i]: grid, merged embeddings and DeepStack features.
