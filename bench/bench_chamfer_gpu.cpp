@@ -1,6 +1,7 @@
 // Fused Chamfer kernel throughput (issue 5): 2048 x 2048 cloud pairs per second and as a
 // share of the card's FP32 ceiling (5 flops a distance, each distance computed once for
-// both directions; SMs x 128 lanes x 2 flops x clock from the device), and the time of a
+// both directions, and again with each direction's distances counted; SMs x 128 lanes x
+// 2 flops x clock from the device), and the time of a
 // 1000 x 1000 MMD (every pair of two sets of 2048-point clouds, min per GT cloud).
 // A plain program (not Google Benchmark: one timed batch fills the GPU); prints a human
 // summary on stderr and one JSON object on stdout. Built without CUDA or run without a
@@ -118,6 +119,9 @@ int main(int argc, char** argv) {
         out["chamfer_pairs_per_s"] = pairs_s;
         out["chamfer_tflops_5_per_distance"] = flops / 1e12;
         out["chamfer_fraction_of_fp32_peak"] = flops / peak;
+        // The same with each direction's distances counted (2 x n^2 x 5 flops a pair: the
+        // count behind the issue's "~1.4M cloud pairs/s on an H100"; docs/gpu.md).
+        out["chamfer_fraction_of_fp32_peak_both_directions"] = 2.0 * flops / peak;
         out["chamfer_max_rel_diff_vs_cpu_twin"] = worst;
         std::fprintf(stderr, "chamfer %zu x %zu: %zu pairs in %.3f ms = %.0f pairs/s, %.1f TFLOP/s (5/distance) = %.1f%% of %.1f (%s)\n",
                      n, n, args.pairs, ms, pairs_s, flops / 1e12, 100.0 * flops / peak, peak / 1e12, props.name.c_str());

@@ -8,6 +8,7 @@
 // slot, then over the block's warps and, when X spans several chunks, over blocks by an
 // atomicMin on the float bits, which order like the floats since distances are >= 0).
 // A second kernel sums the minima of each pair in double in a fixed order (deterministic).
+// Minima are taken on the distances' bits with Hopper's three-input integer minimum (DPX).
 //
 // Precision: points are placed in double exactly as the CPU's place_points does (explicit
 // round-to-nearest operations, no contraction) and rounded to float, so both devices see
@@ -33,6 +34,15 @@ constexpr int kFinishThreads = 256;
 // split into several groups (a single pair larger than this gets a group of its own).
 constexpr size_t kScratchFloats = size_t(64) << 20;
 constexpr uint32_t kMaxGroupPairs = 1u << 20;
+
+constexpr unsigned kFltMaxBits = 0x7f7fffffu;  // FLT_MAX's bits
+static_assert(kTile % 2 == 0 && kRows % 2 == 0, "the inner loop takes points two at a time");
+
+// Squared distance as its bits (>= 0, so unsigned order is float order).
+__device__ __forceinline__ unsigned dist2_bits(float qx, float qy, float qz, float4 y) {
+    const float dx = qx - y.x, dy = qy - y.y, dz = qz - y.z;
+    return __float_as_uint(dx * dx + dy * dy + dz * dz);
+}
 
 __device__ __forceinline__ float3 place(const ChamferCloud& c, const PlaceTransform* __restrict__ tfs, uint32_t i) {
     const PlaceTransform& T = tfs[c.transform + i / c.per_part];
@@ -78,13 +88,17 @@ __global__ void __launch_bounds__(kThreads) chamfer_fused_kernel(
 
     // Rows past the end repeat the last point: they change no column minimum and are left
     // out of the row sum.
-    float qx[kRows], qy[kRows], qz[kRows], rmin[kRows];
+    // Minima are kept as the distances' bits: for floats >= 0 (and NaN, which sorts above
+    // FLT_MAX) unsigned order is float order, and Hopper's three-input integer minimum
+    // (__vimin3_u32, DPX) takes two new distances an instruction where fminf takes one.
+    float qx[kRows], qy[kRows], qz[kRows];
+    unsigned rmin[kRows];
 #pragma unroll
     for (int k = 0; k < kRows; ++k) {
         const uint32_t r = min(row0 + uint32_t(k * kThreads + tid), X.count - 1);
         const float3 q = place(X, tfs, r);
         qx[k] = q.x, qy[k] = q.y, qz[k] = q.z;
-        rmin[k] = FLT_MAX;
+        rmin[k] = kFltMaxBits;
     }
     unsigned* cmin = colmin + col_offset[pl];
 
@@ -96,19 +110,24 @@ __global__ void __launch_bounds__(kThreads) chamfer_fused_kernel(
             ys[j] = make_float4(p.x, p.y, p.z, 0.0f);
         }
         __syncthreads();
-#pragma unroll 2
-        for (int j = 0; j < kTile; ++j) {
-            const float4 y = ys[j];  // the same address across the warp: a broadcast
-            float c = FLT_MAX;
+        // Two Y points a step, two X rows an inner step: 4 distances feed 4 minima (2 row, 2
+        // column) in 4 three-input instructions.
+#pragma unroll 1
+        for (int j = 0; j < kTile; j += 2) {
+            const float4 y0 = ys[j], y1 = ys[j + 1];  // the same address across the warp: a broadcast
+            unsigned c0 = kFltMaxBits, c1 = kFltMaxBits;
 #pragma unroll
-            for (int k = 0; k < kRows; ++k) {
-                const float dx = qx[k] - y.x, dy = qy[k] - y.y, dz = qz[k] - y.z;
-                const float d = dx * dx + dy * dy + dz * dz;
-                rmin[k] = fminf(rmin[k], d);
-                c = fminf(c, d);
+            for (int k = 0; k < kRows; k += 2) {
+                const unsigned a0 = dist2_bits(qx[k], qy[k], qz[k], y0), a1 = dist2_bits(qx[k], qy[k], qz[k], y1);
+                const unsigned b0 = dist2_bits(qx[k + 1], qy[k + 1], qz[k + 1], y0),
+                               b1 = dist2_bits(qx[k + 1], qy[k + 1], qz[k + 1], y1);
+                rmin[k] = __vimin3_u32(rmin[k], a0, a1);
+                rmin[k + 1] = __vimin3_u32(rmin[k + 1], b0, b1);
+                c0 = __vimin3_u32(c0, a0, b0);
+                c1 = __vimin3_u32(c1, a1, b1);
             }
-            const unsigned w = __reduce_min_sync(0xffffffffu, __float_as_uint(c));
-            if (lane == 0) cm[warp][j] = w;
+            const unsigned w0 = __reduce_min_sync(0xffffffffu, c0), w1 = __reduce_min_sync(0xffffffffu, c1);
+            if (lane == 0) cm[warp][j] = w0, cm[warp][j + 1] = w1;
         }
         __syncthreads();
         for (int j = tid; j < kTile; j += kThreads) {
@@ -123,7 +142,7 @@ __global__ void __launch_bounds__(kThreads) chamfer_fused_kernel(
     double s = 0.0;
 #pragma unroll
     for (int k = 0; k < kRows; ++k)
-        if (row0 + uint32_t(k * kThreads + tid) < X.count) s += double(rmin[k]);
+        if (row0 + uint32_t(k * kThreads + tid) < X.count) s += double(__uint_as_float(rmin[k]));
     s = block_sum(s, red);
     if (tid == 0) rowsum[size_t(pl) * max_chunks + blockIdx.y] = s;
 }
