@@ -17,6 +17,7 @@
 
 #include "kernels/common/cublas_gemm.cuh"
 #include "kernels/common/cuda_check.cuh"
+#include "kernels/common/kind_timer.cuh"
 #include "kernels/common/device_buffer.hpp"
 #include "kernels/model/lm_upload.hpp"
 #include "model/common/model_error.hpp"
@@ -53,30 +54,17 @@ struct Qwen3Gpu::Impl {
     std::map<std::array<int, 4>, Captured> graphs;
     // Profiling: an event after each kernel group, tagged with the group's kind.
     bool profiling = false;
-    std::vector<cudaEvent_t> events;
-    std::vector<int> event_kind;
+    KindTimer timer;
     Qwen3Gpu::Profile prof;
-    enum Kind { kGemm = 0, kAttention = 1, kOther = 2 };
+    enum Kind { kGemm = KindTimer::kGemm, kAttention = KindTimer::kAttention, kOther = KindTimer::kOther };
     void mark(int kind) {
-        if (!profiling) return;
-        if (event_kind.size() + 1 > events.size()) {
-            cudaEvent_t e;
-            CADMATE_CUDA_CHECK(cudaEventCreate(&e));
-            events.push_back(e);
-        }
-        CADMATE_CUDA_CHECK(cudaEventRecord(events[event_kind.size()], stream));
-        event_kind.push_back(kind);
+        if (profiling) timer.mark(stream, kind);
     }
     void collect_profile() {
-        if (!profiling || event_kind.size() < 2) return;
-        CADMATE_CUDA_CHECK(cudaEventSynchronize(events[event_kind.size() - 1]));
-        for (std::size_t i = 1; i < event_kind.size(); ++i) {
-            float ms = 0;
-            CADMATE_CUDA_CHECK(cudaEventElapsedTime(&ms, events[i - 1], events[i]));
-            (event_kind[i] == kGemm ? prof.gemm_ms : event_kind[i] == kAttention ? prof.attention_ms : prof.other_ms) += ms;
-        }
+        KindTimer::Totals ms{};
+        if (!profiling || !timer.collect(ms)) return;
+        prof.gemm_ms += ms[kGemm], prof.attention_ms += ms[kAttention], prof.other_ms += ms[kOther];
         prof.chunks += 1;
-        event_kind.clear();
     }
     DeviceBuffer embed, lm_head, final_norm, inv_freq;
     DeviceBuffer mrope_axis;  // [D/2] t/h/w axis of each rotary frequency (Qwen3-VL), empty for plain RoPE
@@ -361,7 +349,6 @@ Qwen3Gpu::Qwen3Gpu(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Qwen3Gpu::~Qwen3Gpu() {
     if (!impl_) return;
     for (auto& [key, cap] : impl_->graphs) cudaGraphExecDestroy(cap.exec);
-    for (cudaEvent_t e : impl_->events) cudaEventDestroy(e);
     if (impl_->blas) cublasDestroy(impl_->blas);
     if (impl_->stream) cudaStreamDestroy(impl_->stream);
 }

@@ -21,6 +21,7 @@
 
 #include "kernels/common/cublas_gemm.cuh"
 #include "kernels/common/cuda_check.cuh"
+#include "kernels/common/kind_timer.cuh"
 #include "kernels/common/device_buffer.hpp"
 #include "kernels/model/lm_upload.hpp"
 #include "kernels/vision/vision_kernels.hpp"
@@ -96,35 +97,21 @@ struct Qwen3VLVisionGpu::Impl {
 
     // Profiling: an event after each kernel group, tagged with the group's kind.
     bool profiling = false;
-    std::vector<cudaEvent_t> events;
-    std::vector<int> event_kind;
+    KindTimer timer;
     Qwen3VLVisionGpu::Profile prof;
     ~Impl() {
-        for (cudaEvent_t e : events) cudaEventDestroy(e);
         if (blas) cublasDestroy(blas);
         if (stream) cudaStreamDestroy(stream);
     }
-    enum Kind { kGemm = 0, kAttention = 1, kOther = 2 };
+    enum Kind { kGemm = KindTimer::kGemm, kAttention = KindTimer::kAttention, kOther = KindTimer::kOther };
     void mark(int kind) {
-        if (!profiling) return;
-        if (event_kind.size() + 1 > events.size()) {
-            cudaEvent_t e;
-            CADMATE_CUDA_CHECK(cudaEventCreate(&e));
-            events.push_back(e);
-        }
-        CADMATE_CUDA_CHECK(cudaEventRecord(events[event_kind.size()], stream));
-        event_kind.push_back(kind);
+        if (profiling) timer.mark(stream, kind);
     }
     void collect_profile() {
-        if (!profiling || event_kind.size() < 2) return;
-        CADMATE_CUDA_CHECK(cudaEventSynchronize(events[event_kind.size() - 1]));
-        for (std::size_t i = 1; i < event_kind.size(); ++i) {
-            float ms = 0;
-            CADMATE_CUDA_CHECK(cudaEventElapsedTime(&ms, events[i - 1], events[i]));
-            (event_kind[i] == kGemm ? prof.gemm_ms : event_kind[i] == kAttention ? prof.attention_ms : prof.other_ms) += ms;
-        }
+        KindTimer::Totals ms{};
+        if (!profiling || !timer.collect(ms)) return;
+        prof.gemm_ms += ms[kGemm], prof.attention_ms += ms[kAttention], prof.other_ms += ms[kOther];
         prof.forwards += 1;
-        event_kind.clear();
     }
 
     std::size_t tb() const { return lm_type_bytes(dtype); }
@@ -393,7 +380,7 @@ VisionDeviceOutput Qwen3VLVisionGpu::forward_device(std::span<const float> pixel
     try {
         return m.run(pixel_values, grids);
     } catch (...) {
-        m.event_kind.clear();  // a half-recorded profile would pair events of two calls
+        m.timer.clear();  // a half-recorded profile would pair events of two calls
         throw;
     }
 }
