@@ -498,15 +498,7 @@ TEST(VisionEncoder, EmbedsAndDeepstackMatchTransformers) {
         const GridThw g = vl_test::grid_of(im);
         const std::vector<float> pv = vl_test::floats2d(im["pixel_values"]);
         const VisionOutput out = enc.forward(pv, std::span(&g, 1));
-        ASSERT_EQ(out.tokens_per_image, (std::vector<int>{static_cast<int>(g.patches() / 4)}));
-        EXPECT_EQ(out.out_hidden, 64);
-        const double de = max_abs_diff(out.embeds, vl_test::floats2d(im["embeds"]));
-        EXPECT_LT(de, 1e-4) << im["file"];
-        ASSERT_EQ(out.deepstack.size(), im["deepstack"].size());
-        double dd = 0;
-        for (std::size_t k = 0; k < out.deepstack.size(); ++k)
-            dd = std::max(dd, max_abs_diff(out.deepstack[k], vl_test::floats2d(im["deepstack"][k])));
-        EXPECT_LT(dd, 1e-4) << im["file"];
+        const auto [de, dd] = vl_test::expect_golden_features(out, im, g);
         std::printf("%s: embeds max |diff| %.3g, deepstack %.3g\n", im["file"].get<std::string>().c_str(), de, dd);
     }
 }

@@ -321,15 +321,8 @@ TEST(VisionGpu, Fp32MatchesTransformersGoldenAndTheCpu) {
         const GridThw g = vl_test::grid_of(im);
         const std::vector<float> pv = vl_test::floats2d(im["pixel_values"]);
         const model::VisionOutput out = enc.forward(pv, std::span(&g, 1));
-        ASSERT_EQ(out.tokens_per_image, (std::vector<int>{static_cast<int>(g.patches() / 4)}));
-        EXPECT_EQ(out.out_hidden, 64);
-        const double de = max_abs_diff(out.embeds, vl_test::floats2d(im["embeds"]));
-        EXPECT_LT(de, 1e-4) << im["file"];
-        ASSERT_EQ(out.deepstack.size(), im["deepstack"].size());
-        double dd = 0;
-        for (std::size_t k = 0; k < out.deepstack.size(); ++k)
-            dd = std::max(dd, max_abs_diff(out.deepstack[k], vl_test::floats2d(im["deepstack"][k])));
-        EXPECT_LT(dd, 1e-4) << im["file"];
+        const auto [de, dd] = vl_test::expect_golden_features(out, im, g);
+        if (out.deepstack.size() != im["deepstack"].size()) return;  // reported; the rest needs the same layout
         const model::VisionOutput c = cpu.forward(pv, std::span(&g, 1));
         double dc = max_abs_diff(out.embeds, c.embeds);
         for (std::size_t k = 0; k < c.deepstack.size(); ++k) dc = std::max(dc, max_abs_diff(out.deepstack[k], c.deepstack[k]));

@@ -51,6 +51,15 @@ public:
         return true;
     }
 
+    // collect() into a profile with gemm_ms / attention_ms / other_ms fields.
+    template <class Profile>
+    bool add_to(Profile& p) {
+        Totals ms{};
+        if (!collect(ms)) return false;
+        p.gemm_ms += ms[kGemm], p.attention_ms += ms[kAttention], p.other_ms += ms[kOther];
+        return true;
+    }
+
     // Drops a half-recorded profile (a failed call), so the next call's marks do not pair
     // with its events.
     void clear() { kinds_.clear(); }

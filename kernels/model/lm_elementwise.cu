@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "kernels/common/cuda_check.cuh"
+#include "kernels/common/launch_shape.cuh"
 #include "kernels/model/lm_kernels.hpp"
 #include "kernels/model/lm_type.cuh"
 
@@ -12,12 +13,6 @@ namespace cadmate::gpu {
 namespace {
 
 constexpr int kRowThreads = 256;
-
-cudaStream_t as_stream(void* s) { return static_cast<cudaStream_t>(s); }
-unsigned grid_for(std::size_t n, int threads) {
-    const std::size_t b = (n + threads - 1) / threads;
-    return static_cast<unsigned>(b < 65535 * 16 ? (b ? b : 1) : 65535 * 16);
-}
 
 template <class T>
 __global__ void embed_kernel(const T* __restrict__ embed, const int* __restrict__ tokens, int H, float* __restrict__ h) {

@@ -61,10 +61,7 @@ struct Qwen3Gpu::Impl {
         if (profiling) timer.mark(stream, kind);
     }
     void collect_profile() {
-        KindTimer::Totals ms{};
-        if (!profiling || !timer.collect(ms)) return;
-        prof.gemm_ms += ms[kGemm], prof.attention_ms += ms[kAttention], prof.other_ms += ms[kOther];
-        prof.chunks += 1;
+        if (profiling && timer.add_to(prof)) prof.chunks += 1;
     }
     DeviceBuffer embed, lm_head, final_norm, inv_freq;
     DeviceBuffer mrope_axis;  // [D/2] t/h/w axis of each rotary frequency (Qwen3-VL), empty for plain RoPE

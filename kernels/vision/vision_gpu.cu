@@ -108,10 +108,7 @@ struct Qwen3VLVisionGpu::Impl {
         if (profiling) timer.mark(stream, kind);
     }
     void collect_profile() {
-        KindTimer::Totals ms{};
-        if (!profiling || !timer.collect(ms)) return;
-        prof.gemm_ms += ms[kGemm], prof.attention_ms += ms[kAttention], prof.other_ms += ms[kOther];
-        prof.forwards += 1;
+        if (profiling && timer.add_to(prof)) prof.forwards += 1;
     }
 
     std::size_t tb() const { return lm_type_bytes(dtype); }

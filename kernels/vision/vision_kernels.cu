@@ -9,6 +9,7 @@
 #include <string>
 
 #include "kernels/common/cuda_check.cuh"
+#include "kernels/common/launch_shape.cuh"
 #include "kernels/model/lm_type.cuh"
 #include "kernels/vision/vision_kernels.hpp"
 
@@ -16,12 +17,6 @@ namespace cadmate::gpu {
 namespace {
 
 constexpr int kRowThreads = 256;
-
-cudaStream_t as_stream(void* s) { return static_cast<cudaStream_t>(s); }
-unsigned grid_for(std::size_t n, int threads) {
-    const std::size_t b = (n + threads - 1) / threads;
-    return static_cast<unsigned>(b < 65535 * 16 ? (b ? b : 1) : 65535 * 16);
-}
 
 template <class T>
 __global__ void layer_norm_kernel(const float* __restrict__ x, int n, const float* __restrict__ w,
