@@ -103,8 +103,15 @@ int main(int argc, char** argv) {
         for (uint32_t i = 0; i < args.pairs; ++i) pairs.push_back({2 * i, 2 * i + 1});
         gpu::ChamferGpu k;
         k.set(clouds, tfs, pairs);
+        // A/B in one run: two-input minima first, then the default DPX ones (whose results
+        // are checked below); both must give the same CDs bit for bit.
+        k.set_dpx_minima(false);
+        const double ms_two_input = k.time_ms(args.reps);
+        const std::vector<double> got_two_input = k.results();
+        k.set_dpx_minima(true);
         const double ms = k.time_ms(args.reps);
         const std::vector<double> got = k.results();
+        const bool ab_identical = got == got_two_input;
         // Spot check against the CPU twin (a few pairs: the twin is brute force).
         const auto hclouds = batch(2 * args.pairs, false);
         std::vector<gpu::ChamferPair> some(pairs.begin(), pairs.begin() + long(std::min<size_t>(4, pairs.size())));
@@ -123,9 +130,14 @@ int main(int argc, char** argv) {
         // count behind the "~1.4M cloud pairs/s on an H100"; docs/gpu.md).
         out["chamfer_fraction_of_fp32_peak_both_directions"] = 2.0 * flops / peak;
         out["chamfer_max_rel_diff_vs_cpu_twin"] = worst;
+        out["chamfer_ms_two_input_minima"] = ms_two_input;
+        out["chamfer_dpx_speedup"] = ms_two_input / ms;
+        out["chamfer_dpx_results_identical"] = ab_identical;
         std::fprintf(stderr, "chamfer %zu x %zu: %zu pairs in %.3f ms = %.0f pairs/s, %.1f TFLOP/s (5/distance) = %.1f%% of %.1f (%s)\n",
                      n, n, args.pairs, ms, pairs_s, flops / 1e12, 100.0 * flops / peak, peak / 1e12, props.name.c_str());
         std::fprintf(stderr, "  worst relative difference to the CPU twin on %zu pairs: %.3g\n", ref.size(), worst);
+        std::fprintf(stderr, "  two-input minima: %.3f ms (DPX %.2fx faster), results %s\n", ms_two_input,
+                     ms_two_input / ms, ab_identical ? "identical" : "DIFFER");
     }
 
     // 2. MMD: G = S = args.mmd clouds; all G x S pairs, then the minimum per G (host).

@@ -118,7 +118,8 @@ ours = next((r for r in rows if r.get("bench") == "chamfer_gpu"), {})
 torch = next((r for r in rows if r.get("bench") == "torch_chamfer"), {})
 fig = {k: ours.get(k) for k in ("device", "chamfer_pairs_per_s", "chamfer_fraction_of_fp32_peak",
                                 "chamfer_fraction_of_fp32_peak_both_directions", "fp32_peak_tflops",
-                                "chamfer_max_rel_diff_vs_cpu_twin", "mmd_s", "mmd_sets")}
+                                "chamfer_max_rel_diff_vs_cpu_twin", "chamfer_dpx_speedup",
+                                "chamfer_dpx_results_identical", "mmd_s", "mmd_sets")}
 fig["torch_cdist_pairs_per_s"] = torch.get("torch_pairs_per_s")
 fig["torch_cdist_exact_pairs_per_s"] = (torch.get("exact") or {}).get("pairs_per_s")
 if ours.get("chamfer_pairs_per_s") and torch.get("torch_pairs_per_s"):

@@ -190,6 +190,13 @@ TEST(ChamferGpu, MatchesTheTwinAcrossTileAndChunkBoundaries) {
         worst = std::max(worst, rel(gpu1[i], cpu[i]));
     }
     EXPECT_EQ(gpu1, gpu2) << "two runs of one batch differ: a race";
+    // The two-input minima (bench_chamfer_gpu's A/B baseline) take the same minima of the
+    // same distances: identical CDs.
+    gpu::ChamferGpu two_input;
+    two_input.set_dpx_minima(false);
+    two_input.set(d.clouds, b.tfs, b.pairs);
+    two_input.launch();
+    EXPECT_EQ(two_input.results(), gpu1) << "DPX and two-input minima differ";
     std::cout << "[ info ] " << cpu.size() << " pairs, worst relative difference " << worst << "\n";
 #endif
 }

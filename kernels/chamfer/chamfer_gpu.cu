@@ -38,6 +38,16 @@ constexpr uint32_t kMaxGroupPairs = 1u << 20;
 constexpr unsigned kFltMaxBits = 0x7f7fffffu;  // FLT_MAX's bits
 static_assert(kTile % 2 == 0 && kRows % 2 == 0, "the inner loop takes points two at a time");
 
+// min(a, b, c): one DPX instruction on Hopper, or two two-input minima (the A/B baseline
+// of bench_chamfer_gpu --minima; same values either way).
+template <bool kDpx>
+__device__ __forceinline__ unsigned min3(unsigned a, unsigned b, unsigned c) {
+    if constexpr (kDpx)
+        return __vimin3_u32(a, b, c);
+    else
+        return min(min(a, b), c);
+}
+
 // Squared distance as its bits (>= 0, so unsigned order is float order).
 __device__ __forceinline__ unsigned dist2_bits(float qx, float qy, float qz, float4 y) {
     const float dx = qx - y.x, dy = qy - y.y, dz = qz - y.z;
@@ -71,6 +81,7 @@ __device__ __forceinline__ double block_sum(double v, double* red) {
     return s;  // valid in thread 0
 }
 
+template <bool kDpx>
 __global__ void __launch_bounds__(kThreads) chamfer_fused_kernel(
     const ChamferCloud* __restrict__ clouds, const PlaceTransform* __restrict__ tfs,
     const ChamferPair* __restrict__ pairs, uint32_t pair_base, const uint64_t* __restrict__ col_offset,
@@ -90,7 +101,7 @@ __global__ void __launch_bounds__(kThreads) chamfer_fused_kernel(
     // out of the row sum.
     // Minima are kept as the distances' bits: for floats >= 0 (and NaN, which sorts above
     // FLT_MAX) unsigned order is float order, and Hopper's three-input integer minimum
-    // (__vimin3_u32, DPX) takes two new distances an instruction where fminf takes one.
+    // (__vimin3_u32, DPX) takes two new distances an instruction where two-input minima take one.
     float qx[kRows], qy[kRows], qz[kRows];
     unsigned rmin[kRows];
 #pragma unroll
@@ -121,10 +132,10 @@ __global__ void __launch_bounds__(kThreads) chamfer_fused_kernel(
                 const unsigned a0 = dist2_bits(qx[k], qy[k], qz[k], y0), a1 = dist2_bits(qx[k], qy[k], qz[k], y1);
                 const unsigned b0 = dist2_bits(qx[k + 1], qy[k + 1], qz[k + 1], y0),
                                b1 = dist2_bits(qx[k + 1], qy[k + 1], qz[k + 1], y1);
-                rmin[k] = __vimin3_u32(rmin[k], a0, a1);
-                rmin[k + 1] = __vimin3_u32(rmin[k + 1], b0, b1);
-                c0 = __vimin3_u32(c0, a0, b0);
-                c1 = __vimin3_u32(c1, a1, b1);
+                rmin[k] = min3<kDpx>(rmin[k], a0, a1);
+                rmin[k + 1] = min3<kDpx>(rmin[k + 1], b0, b1);
+                c0 = min3<kDpx>(c0, a0, b0);
+                c1 = min3<kDpx>(c1, a1, b1);
             }
             const unsigned w0 = __reduce_min_sync(0xffffffffu, c0), w1 = __reduce_min_sync(0xffffffffu, c1);
             if (lane == 0) cm[warp][j] = w0, cm[warp][j + 1] = w1;
@@ -179,6 +190,7 @@ struct ChamferGpu::Impl {
     std::vector<Group> groups;
     size_t n_pairs = 0;
     cudaStream_t stream = nullptr;
+    bool dpx_minima = true;
 };
 
 ChamferGpu::ChamferGpu() : impl_(std::make_unique<Impl>()) {}
@@ -227,15 +239,18 @@ void ChamferGpu::set(const std::vector<ChamferCloud>& clouds, const std::vector<
     m.out.reserve(pairs.size() * sizeof(double));
 }
 
+void ChamferGpu::set_dpx_minima(bool on) { impl_->dpx_minima = on; }
+
 void ChamferGpu::launch() {
     Impl& m = *impl_;
     for (const Group& g : m.groups) {
         // 0x7f7f7f7f is a float of 3.4e38: above any distance of normalised clouds.
         CADMATE_CUDA_CHECK(cudaMemsetAsync(m.colmin.data(), 0x7f, g.col_floats * sizeof(unsigned), m.stream));
         const dim3 grid(g.count, g.max_chunks);
-        chamfer_fused_kernel<<<grid, kThreads, 0, m.stream>>>(
-            m.clouds.as<ChamferCloud>(), m.tfs.as<PlaceTransform>(), m.pairs.as<ChamferPair>(), g.first,
-            m.col_offset.as<uint64_t>() + g.first, m.colmin.as<unsigned>(), m.rowsum.as<double>(), g.max_chunks);
+        auto* kernel = m.dpx_minima ? chamfer_fused_kernel<true> : chamfer_fused_kernel<false>;
+        kernel<<<grid, kThreads, 0, m.stream>>>(m.clouds.as<ChamferCloud>(), m.tfs.as<PlaceTransform>(),
+                                                m.pairs.as<ChamferPair>(), g.first, m.col_offset.as<uint64_t>() + g.first,
+                                                m.colmin.as<unsigned>(), m.rowsum.as<double>(), g.max_chunks);
         CADMATE_CUDA_CHECK_LAUNCH("chamfer_fused_kernel");
         chamfer_finish_kernel<<<g.count, kFinishThreads, 0, m.stream>>>(
             m.clouds.as<ChamferCloud>(), m.pairs.as<ChamferPair>(), g.first, m.col_offset.as<uint64_t>() + g.first,

@@ -26,6 +26,9 @@ public:
     // index out of range or a cloud whose transforms run past the list.
     void set(const std::vector<ChamferCloud>& clouds, const std::vector<PlaceTransform>& transforms,
              const std::vector<ChamferPair>& pairs);
+    // The minima by Hopper's three-input DPX minimum (default) or by two-input ones: the
+    // same results bit for bit; the switch is for bench_chamfer_gpu's A/B in one run.
+    void set_dpx_minima(bool on);
     // Enqueues the kernels for the whole batch (asynchronous).
     void launch();
     // Waits and returns CD per pair (in pair order).
