@@ -14,7 +14,6 @@
 // round-to-nearest operations, no contraction) and rounded to float, so both devices see
 // the same float clouds; distances are float with the compiler's FMA contraction (within a
 // few ulps of the CPU's mul-then-add, ~2e-7 relative), minima exact, sums in double.
-#include <cfloat>
 #include <stdexcept>
 
 #include "kernels/chamfer/chamfer_gpu.hpp"
@@ -39,7 +38,7 @@ constexpr unsigned kFltMaxBits = 0x7f7fffffu;  // FLT_MAX's bits
 static_assert(kTile % 2 == 0 && kRows % 2 == 0, "the inner loop takes points two at a time");
 
 // min(a, b, c): one DPX instruction on Hopper, or two two-input minima (the A/B baseline
-// of bench_chamfer_gpu --minima; same values either way).
+// bench_chamfer_gpu times through ChamferGpu::set_dpx_minima; same values either way).
 template <bool kDpx>
 __device__ __forceinline__ unsigned min3(unsigned a, unsigned b, unsigned c) {
     if constexpr (kDpx)

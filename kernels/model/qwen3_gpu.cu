@@ -17,8 +17,8 @@
 
 #include "kernels/common/cublas_gemm.cuh"
 #include "kernels/common/cuda_check.cuh"
-#include "kernels/common/kind_timer.cuh"
 #include "kernels/common/device_buffer.hpp"
+#include "kernels/common/kind_timer.cuh"
 #include "kernels/model/lm_upload.hpp"
 #include "model/common/model_error.hpp"
 #include "model/qwen3/kernels.hpp"
@@ -56,7 +56,7 @@ struct Qwen3Gpu::Impl {
     bool profiling = false;
     KindTimer timer;
     Qwen3Gpu::Profile prof;
-    enum Kind { kGemm = KindTimer::kGemm, kAttention = KindTimer::kAttention, kOther = KindTimer::kOther };
+    using enum KindTimer::Kind;  // mark(kGemm) etc.
     void mark(int kind) {
         if (profiling) timer.mark(stream, kind);
     }

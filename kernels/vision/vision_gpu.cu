@@ -21,8 +21,8 @@
 
 #include "kernels/common/cublas_gemm.cuh"
 #include "kernels/common/cuda_check.cuh"
-#include "kernels/common/kind_timer.cuh"
 #include "kernels/common/device_buffer.hpp"
+#include "kernels/common/kind_timer.cuh"
 #include "kernels/model/lm_upload.hpp"
 #include "kernels/vision/vision_kernels.hpp"
 #include "model/common/model_error.hpp"
@@ -103,7 +103,7 @@ struct Qwen3VLVisionGpu::Impl {
         if (blas) cublasDestroy(blas);
         if (stream) cudaStreamDestroy(stream);
     }
-    enum Kind { kGemm = KindTimer::kGemm, kAttention = KindTimer::kAttention, kOther = KindTimer::kOther };
+    using enum KindTimer::Kind;  // mark(kGemm) etc.
     void mark(int kind) {
         if (profiling) timer.mark(stream, kind);
     }
