@@ -9,17 +9,22 @@
 # whole call may carry 64 MiB).
 #   scripts/device-bundle.sh            # build and pack
 #   JOBS=2 scripts/device-bundle.sh     # parallel build jobs (default 2: shared machine)
-#   RENDER=1 scripts/device-bundle.sh   # with rendering (OSMesa, llvmpipe + LLVM carried), only
-#                                       # `cadmate` (+ bench_chamfer_gpu), into .device-render/ (carry that instead:
-#                                       # the two bundles do not fit one call together), for
-#                                       # vision-mode `cadmate rollout` on the GPU
+#   RENDER=1 scripts/device-bundle.sh   # with rendering (OSMesa, llvmpipe + LLVM carried): `cadmate`,
+#                                       # cadmate_tests and the model benches, into .device-render/ (carry
+#                                       # that instead: the two bundles do not fit one call together),
+#                                       # for vision-mode `cadmate rollout` and the VL GPU tests in one call
+# In the rendering bundle libicudata (31 MB, 7.5 MB packed) is replaced by a stub holding only
+# its one symbol: LLVM needs libxml2, which needs ICU's common library, which needs the data
+# library to load; llvmpipe never converts text, so the data are never read (checked here:
+# rendering with the stub gives the same image, scripts/check-icu-stub.sh). That keeps the
+# bundle plus the tree under the 64 MiB a call carries.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-2}
 RENDER=${RENDER:-0}
 if [ "$RENDER" = 1 ]; then
   B=build-device-render OUTDIR=.device-render RENDER_FLAG=ON XZ_LEVEL=-9 LIMIT_MIB=56
-  TARGETS=${TARGETS:-cadmate bench_chamfer_gpu}
+  TARGETS=${TARGETS:-cadmate cadmate_tests bench_qwen3_gpu bench_vision_gpu bench_chamfer_gpu}
 else
   B=build-device OUTDIR=.device RENDER_FLAG=OFF XZ_LEVEL=-6 LIMIT_MIB=48
 fi
@@ -43,7 +48,9 @@ trap 'rm -rf "$stage"' EXIT
 mkdir -p "$stage/bin" "$stage/lib/compat"
 bins=("$B/cadmate")
 if [ "$RENDER" = 1 ]; then
-  for f in "$B"/bench_chamfer_gpu; do [ -x "$f" ] && [ -f "$f" ] && bins+=("$f"); done
+  for f in "$B"/cadmate_tests "$B"/bench_qwen3_gpu "$B"/bench_vision_gpu "$B"/bench_chamfer_gpu; do
+    [ -x "$f" ] && [ -f "$f" ] && bins+=("$f")
+  done
 else
   bins+=("$B/cadmate_tests")
   for f in "$B"/bench_*; do [ -x "$f" ] && [ -f "$f" ] && bins+=("$f"); done
@@ -60,6 +67,9 @@ for f in "${bins[@]}"; do ldd "$f"; done | awk '/=> \// {print $3}' | sort -u | 
   if [[ "$lib" =~ $system_re ]]; then continue; fi
   cp -L "$lib" "$stage/lib/"
 done
+if [ "$RENDER" = 1 ] && [ -f "$stage/lib/libicudata.so.72" ]; then
+  scripts/make-icu-stub.sh "$stage/lib/libicudata.so.72"
+fi
 for lib in libstdc++.so.6 libgcc_s.so.1; do
   # (awk exits at the first match: ldconfig's SIGPIPE must not fail the script.)
   p=$(ldconfig -p | awk -v l="$lib" '$1 == l && /x86-64/ {print $NF; exit}') || true

@@ -9,7 +9,8 @@
 #   model (issue 8: bench_qwen3_gpu + transformers' generate; LM_SHAPE/LM_PROMPT/LM_NEW/LM_PROMPTS/
 #   LM_SAMPLES, LM_TIMEOUT/HF_TIMEOUT), vision (issue 11: bench_vision_gpu, VIS_TIMEOUT), benchgpu (issue 6: `cadmate bench` GPU and 16-core rows),
 #   rollout4b (issue 11: vision-mode `cadmate rollout` at Qwen3-VL-4B's shape, random weights;
-#   needs BUNDLE=.device-render; RO_* sizes below)
+#   needs BUNDLE=.device-render, which also holds cadmate_tests and the model benches, so one call
+#   can run `env tests rollout4b vision`; RO_* sizes below)
 # Sizes of the sweep stages (environment): SWEEP_COUNT assemblies x SWEEP_PER rollouts
 # (default 250 x 8), REWARD_ASSEMBLIES x 8 rollouts on the GPU (default 2), the CPU on
 # REWARD_CPU_ASSEMBLIES x 8 of the same (default 1), REWARD_TRIANGLES a part (default 2000).
@@ -77,8 +78,9 @@ stage_env() {
   echo "{\"gpu\": \"$name\"}" >> "$FIG_LINES"
 }
 
+# TESTS_TIMEOUT (seconds, default 900): a stuck test must not eat the stages after it.
 stage_tests() {
-  run gpu_tests "$BIN/cadmate_tests" --gtest_filter="$GPU_FILTER"
+  run gpu_tests timeout "${TESTS_TIMEOUT:-900}" "$BIN/cadmate_tests" --gtest_filter="$GPU_FILTER"
 }
 
 # Not in `all`: the whole suite on the device machine. Tests that run the CLI or read files

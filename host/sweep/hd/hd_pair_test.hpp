@@ -67,11 +67,15 @@ public:
     // true: some surface point of X is deeper than eps inside Y (depth in `depth`).
     CADMATE_HD bool run() {
         if (X_.num_tri == 0 || Y_.num_tri == 0) return false;
-        uint32_t stack[kBvhStack];
+        // Each entry carries a hint: the triangle of Y closest to the parent node's centre.
+        uint32_t stack[kBvhStack], hints[kBvhStack];
         int sp = 0;
-        stack[sp++] = 0;
+        stack[sp] = 0;
+        hints[sp++] = UINT32_MAX;
         while (sp > 0) {
-            const BvhNode& n = X_.nodes[stack[--sp]];
+            --sp;
+            const BvhNode& n = X_.nodes[stack[sp]];
+            const uint32_t hint = hints[sp];
             if (n.leaf()) {
                 // Whole leaf first: if all its vertices lie in certified free space, so does
                 // their convex hull, which holds every triangle of the leaf.
@@ -81,7 +85,7 @@ public:
                 for (uint32_t i = n.first; i < n.first + n.count && np + 3 <= 24; ++i)
                     for (int k = 0; k < 3; ++k) centre += (pts[np++] = map(vert(X_, X_.prims[i], k)));
                 if (Y_.watertight && !separation_wanted() && n.count > 1 && np == int(3 * n.count) &&
-                    leaf_outside(n, pts)) {
+                    leaf_outside(n, pts, hint)) {
                     ++patches;
                     contact = true;
                     continue;
@@ -111,9 +115,13 @@ public:
                 const V3 lo{ch.lo[0], ch.lo[1], ch.lo[2]}, hi{ch.hi[0], ch.hi[1], ch.hi[2]};
                 const V3 centre = map(0.5 * (lo + hi));
                 const double rho = 0.5 * norm(hi - lo);
-                const int verdict = node(centre, rho);
+                uint32_t nearest_tri = hint;
+                const int verdict = node(centre, rho, &nearest_tri);
                 if (verdict > 0) return true;
-                if (verdict == 0 && sp < kBvhStack) stack[sp++] = c;
+                if (verdict == 0 && sp < kBvhStack) {
+                    stack[sp] = c;
+                    hints[sp++] = nearest_tri;
+                }
             }
         }
         return false;
@@ -162,11 +170,21 @@ private:
     }
 
     // Ball test for a BVH node (its centre is not necessarily on X's surface).
-    // Returns +1 collide, -1 decided clear, 0 descend.
-    CADMATE_HD int node(V3 c, double rho) {
+    // Returns +1 collide, -1 decided clear, 0 descend. *tri: in, a triangle of Y likely near c
+    // (the parent's closest, or UINT32_MAX); out, the closest one found (for the children).
+    CADMATE_HD int node(V3 c, double rho, uint32_t* tri) {
         ++patches;
+        // A ball of radius >= eps + delta that holds a point of Y's surface is split whatever
+        // the exact distance d <= rho (no bound below can decide it: d + rho >= eps + delta,
+        // d > rho fails), so one point-triangle distance to the hint replaces the closest-
+        // point query. The closest query's d is the least of the same distances, so d <= rho
+        // there too: the verdict is the query's, bit for bit.
+        if (*tri != UINT32_MAX && rho >= tol_.eps + tol_.delta &&
+            point_triangle_distance(c, vert(Y_, *tri, 0), vert(Y_, *tri, 1), vert(Y_, *tri, 2)) <= rho)
+            return 0;
         const double reach = rho + tol_.eps + tol_.delta;
         const Hit hit = closest(c, reach);
+        if (hit.tri != UINT32_MAX) *tri = hit.tri;
         if (hit.dist > reach) {
             // The ball is farther than eps + delta from Y's surface: wholly inside or outside.
             if (inside_given_closest(Y_, c, hit)) {
@@ -345,8 +363,8 @@ private:
     // outside_certificate for a whole leaf at once (its triangles, mapped, in pts): when the
     // leaf's triangles are connected through shared vertices, surface-disjoint triangles (or
     // the leaf shifted by one common v) share one side of Y, so a single inside-ness query
-    // decides the whole leaf.
-    CADMATE_HD bool leaf_outside(const BvhNode& n, const V3* pts) {
+    // decides the whole leaf. `hint`: a triangle of Y near the leaf (its parent's closest).
+    CADMATE_HD bool leaf_outside(const BvhNode& n, const V3* pts, uint32_t hint) {
         const uint32_t count = n.count;
         uint32_t reached = 1;  // bit mask of triangles connected to the first
         for (bool grew = true; grew;) {
@@ -365,13 +383,27 @@ private:
             }
         }
         if (reached != (1u << count) - 1) return false;
+        const V3 g = (pts[0] + pts[1] + pts[2]) / 3.0;
+        // The shift is a proof for any direction (the moved leaf is disjoint from Y and
+        // outside: every point of the leaf is within eps of a point outside Y). Try the nearby
+        // triangle's outward normal first: on a flush face or a hole wall it is the way out,
+        // and it saves listing the touched triangles, the dearest step (every axis of the
+        // separating-axis test runs for a touching pair). Only when it fails, the normal sum
+        // of the touched triangles below.
+        if (hint != UINT32_MAX && !is_zero(Y_.normal[hint]) && shifted_leaf_outside(count, pts, g, Y_.normal[hint]))
+            return true;
         touching_count_ = 0;
         for (uint32_t i = 0; i < count; ++i)
             if (!touching(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2], kMaxTouching)) return false;
-        const V3 g = (pts[0] + pts[1] + pts[2]) / 3.0;
         if (touching_count_ == 0) return !inside(Y_, g);
         V3 dir;
         if (!shift_direction(&dir)) return false;
+        return shifted_leaf_outside(count, pts, g, dir);
+    }
+
+    // The leaf's `count` triangles moved by kShift * eps along the unit `dir` meet no triangle
+    // of Y, and the moved g is outside Y.
+    CADMATE_HD bool shifted_leaf_outside(uint32_t count, const V3* pts, V3 g, V3 dir) {
         const V3 v = (kShift * tol_.eps) * dir;
         for (uint32_t i = 0; i < count; ++i) {
             touching_count_ = 0;

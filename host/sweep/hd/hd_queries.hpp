@@ -172,9 +172,12 @@ CADMATE_HD bool separates(V3 axis, const V3 a[3], const V3 b[3], double tau) {
     if (!(len2 > 1e-30)) return false;  // a near-zero axis (parallel edges) proves nothing
     const double pa0 = dot(a[0], axis), pa1 = dot(a[1], axis), pa2 = dot(a[2], axis);
     const double pb0 = dot(b[0], axis), pb1 = dot(b[1], axis), pb2 = dot(b[2], axis);
-    const double margin = tau * sqrt(len2);
     const double amin = dmin3(pa0, pa1, pa2), amax = dmax3(pa0, pa1, pa2);
     const double bmin = dmin3(pb0, pb1, pb2), bmax = dmax3(pb0, pb1, pb2);
+    // Overlapping projections cannot be separated by any margin >= 0 (x + m >= x in floating
+    // point): skip the square root, the common case of touching triangles, same verdict.
+    if (!(amax < bmin) && !(bmax < amin)) return false;
+    const double margin = tau * sqrt(len2);
     return amax + margin < bmin || bmax + margin < amin;
 }
 
@@ -186,16 +189,19 @@ CADMATE_HD bool triangles_separated(const V3 a[3], const V3 b[3], double tau) {
     const V3 ea[3] = {a[1] - a[0], a[2] - a[1], a[0] - a[2]};
     const V3 eb[3] = {b[1] - b[0], b[2] - b[1], b[0] - b[2]};
     const V3 na = cross(ea[0], -ea[2]), nb = cross(eb[0], -eb[2]);
-    // Face normals first: they decide most pairs that are not in contact.
+    // Face normals first: they decide most pairs that are not in contact. Then the in-plane
+    // edge normals, which separate the coplanar neighbours of flush faces (the bulk of the
+    // pairs at contact poses, where all nine edge-edge axes are parallel to the common normal
+    // and prove nothing), then the edge-edge axes. Any axis that separates is a proof, so the
+    // order changes only the speed, never the verdict.
     if (separates(na, a, b, tau) || separates(nb, a, b, tau)) return true;
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            if (separates(cross(ea[i], eb[j]), a, b, tau)) return true;
-    // Coplanar (or nearly) triangles: in-plane edge normals.
     for (int i = 0; i < 3; ++i)
         if (separates(cross(na, ea[i]), a, b, tau)) return true;
     for (int j = 0; j < 3; ++j)
         if (separates(cross(nb, eb[j]), a, b, tau)) return true;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            if (separates(cross(ea[i], eb[j]), a, b, tau)) return true;
     return false;
 }
 

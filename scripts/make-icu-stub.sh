@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Writes a stand-in for ICU's data library (libicudata.so.72) to $1: a shared object with the
+# same soname and its one exported symbol, icudt72_dat, as an empty table. The rendering
+# bundle needs it only so the loader can resolve LLVM -> libxml2 -> libicuuc -> libicudata;
+# nothing on the rendering path reads ICU data (scripts/check-icu-stub.sh shows the rendered
+# image is byte-identical with the stub). Saves 7.5 MB of the 64 MiB a device call carries.
+set -euo pipefail
+out=$1
+src=$(mktemp --suffix=.c)
+trap 'rm -f "$src"' EXIT
+# An ICU data header would start with its size and magic bytes; an all-zero table is rejected
+# by ICU as invalid data (U_INVALID_FORMAT_ERROR), never read past.
+echo '__attribute__((aligned(16))) const char icudt72_dat[64] = {0};' > "$src"
+cc -shared -fPIC -O2 -Wl,-soname,libicudata.so.72 -o "$out" "$src"
