@@ -245,56 +245,75 @@ CADMATE_HD double disjoint_triangle_distance(const V3 a[3], const V3 b[3]) {
     return best;
 }
 
+// One query triangle of the touched-triangle queries below, with what depends on it alone:
+// its box (grown by tau) and four of the separating-axis test's axes, its normal and its three
+// in-plane edge normals (the same vectors as triangles_separated's), with its projections. A
+// node whose box lies beyond one of those axes by twice the test's margin holds only triangles
+// the test separates (a box corner's projection bounds each vertex's; rounding is ~1e-15 of
+// the coordinates against a margin of tau), so it is skipped with the same answer; each
+// triangle is tried on the four axes before the whole test. Long thin triangles (a cylinder's
+// sides) have boxes that overlap much of the other part: these prune most of it.
+struct QueryTriangle {
+    V3 t[3];
+    V3 lo, hi;
+    V3 axis[4];
+    double amin[4], amax[4], margin[4];
+    bool usable[4];
+
+    CADMATE_HD void set(V3 a, V3 b, V3 c, double tau) {
+        t[0] = a, t[1] = b, t[2] = c;
+        const V3 lo0 = vmin(vmin(a, b), c), hi0 = vmax(vmax(a, b), c);
+        lo = v3(lo0.x - tau, lo0.y - tau, lo0.z - tau);
+        hi = v3(hi0.x + tau, hi0.y + tau, hi0.z + tau);
+        const V3 ea[3] = {b - a, c - b, a - c};
+        const V3 na = cross(ea[0], -ea[2]);
+        axis[0] = na;
+        for (int i = 0; i < 3; ++i) axis[1 + i] = cross(na, ea[i]);
+        for (int i = 0; i < 4; ++i) {
+            const double p0 = dot(a, axis[i]), p1 = dot(b, axis[i]), p2 = dot(c, axis[i]);
+            amin[i] = dmin3(p0, p1, p2);
+            amax[i] = dmax3(p0, p1, p2);
+            const double len2 = norm2(axis[i]);
+            usable[i] = len2 > 1e-30;
+            margin[i] = 2.0 * tau * sqrt(len2);
+        }
+    }
+    // false: no triangle under node n can touch this one.
+    CADMATE_HD bool may_touch(const BvhNode& n) const {
+        for (int k = 0; k < 3; ++k)
+            if (n.lo[k] > hi[k] || n.hi[k] < lo[k]) return false;
+        const V3 centre = v3(0.5 * (n.lo[0] + n.hi[0]), 0.5 * (n.lo[1] + n.hi[1]), 0.5 * (n.lo[2] + n.hi[2]));
+        const V3 half = v3(0.5 * (n.hi[0] - n.lo[0]), 0.5 * (n.hi[1] - n.lo[1]), 0.5 * (n.hi[2] - n.lo[2]));
+        for (int i = 0; i < 4; ++i) {
+            if (!usable[i]) continue;
+            const double pc = dot(centre, axis[i]);
+            const double r = half.x * fabs(axis[i].x) + half.y * fabs(axis[i].y) + half.z * fabs(axis[i].z);
+            if (pc - r > amax[i] + margin[i] || pc + r < amin[i] - margin[i]) return false;
+        }
+        return true;
+    }
+    // triangles_separated(t, s, tau) is false: s is not provably disjoint from this one.
+    CADMATE_HD bool touches(const V3 s[3], double tau) const {
+        for (int k = 0; k < 3; ++k)  // per-triangle box first: most leaf triangles miss
+            if (dmin3(s[0][k], s[1][k], s[2][k]) > hi[k] || dmax3(s[0][k], s[1][k], s[2][k]) < lo[k]) return false;
+        for (int j = 0; j < 4; ++j)
+            if (separates(axis[j], t, s, tau)) return false;
+        return !triangles_separated(t, s, tau);
+    }
+};
+
 // Writes to out every triangle of g not provably disjoint from (a, b, c); false once more
 // than max_count would be listed (out holds at least max_count entries). On a watertight
 // mesh an empty list means the winding number is the same at every point of (a, b, c).
 CADMATE_HD bool triangles_touching(const GeomView& g, V3 a, V3 b, V3 c, double tau, uint32_t* out, uint32_t* count,
                                    uint32_t max_count) {
-    const V3 t[3] = {a, b, c};
-    const V3 lo0 = vmin(vmin(a, b), c), hi0 = vmax(vmax(a, b), c);
-    const V3 lo = v3(lo0.x - tau, lo0.y - tau, lo0.z - tau), hi = v3(hi0.x + tau, hi0.y + tau, hi0.z + tau);
-    // Four of the separating-axis test's axes depend on this triangle alone: its normal and its
-    // three in-plane edge normals (the same vectors as triangles_separated's). A node whose box
-    // lies beyond one of them by twice the test's margin holds only triangles the test
-    // separates (a box corner's projection bounds each vertex's; rounding is ~1e-15 of the
-    // coordinates against a margin of tau), so it is skipped with the same list as a result;
-    // each triangle is tried on the four axes before the whole test. Long thin triangles (a
-    // cylinder's sides) have boxes that overlap much of the other part: these prune most of it.
-    const V3 ea[3] = {b - a, c - b, a - c};
-    const V3 na = cross(ea[0], -ea[2]);
-    const V3 axis[4] = {na, cross(na, ea[0]), cross(na, ea[1]), cross(na, ea[2])};
-    double amin[4], amax[4], margin[4];
-    bool usable[4];
-    for (int i = 0; i < 4; ++i) {
-        const double p0 = dot(a, axis[i]), p1 = dot(b, axis[i]), p2 = dot(c, axis[i]);
-        amin[i] = dmin3(p0, p1, p2);
-        amax[i] = dmax3(p0, p1, p2);
-        const double len2 = norm2(axis[i]);
-        usable[i] = len2 > 1e-30;
-        margin[i] = 2.0 * tau * sqrt(len2);
-    }
+    QueryTriangle q;
+    q.set(a, b, c, tau);
     return visit_bvh(
-        g,
-        [&](uint32_t, const BvhNode& n) {
-            for (int k = 0; k < 3; ++k)
-                if (n.lo[k] > hi[k] || n.hi[k] < lo[k]) return false;
-            const V3 centre = v3(0.5 * (n.lo[0] + n.hi[0]), 0.5 * (n.lo[1] + n.hi[1]), 0.5 * (n.lo[2] + n.hi[2]));
-            const V3 half = v3(0.5 * (n.hi[0] - n.lo[0]), 0.5 * (n.hi[1] - n.lo[1]), 0.5 * (n.hi[2] - n.lo[2]));
-            for (int i = 0; i < 4; ++i) {
-                if (!usable[i]) continue;
-                const double pc = dot(centre, axis[i]);
-                const double r = half.x * fabs(axis[i].x) + half.y * fabs(axis[i].y) + half.z * fabs(axis[i].z);
-                if (pc - r > amax[i] + margin[i] || pc + r < amin[i] - margin[i]) return false;
-            }
-            return true;
-        },
+        g, [&](uint32_t, const BvhNode& n) { return q.may_touch(n); },
         [&](uint32_t i) {
             const V3 s[3] = {vert(g, i, 0), vert(g, i, 1), vert(g, i, 2)};
-            for (int k = 0; k < 3; ++k)  // per-triangle box first: most leaf triangles miss
-                if (dmin3(s[0][k], s[1][k], s[2][k]) > hi[k] || dmax3(s[0][k], s[1][k], s[2][k]) < lo[k]) return true;
-            for (int j = 0; j < 4; ++j)
-                if (separates(axis[j], t, s, tau)) return true;
-            if (triangles_separated(t, s, tau)) return true;
+            if (!q.touches(s, tau)) return true;
             if (*count >= max_count) return false;
             out[(*count)++] = i;
             return true;
