@@ -14,6 +14,7 @@
 #include "execute/execute.hpp"
 #include "sweep/sweep.hpp"
 #include "synth/synth.hpp"
+#include "sweep_workload.hpp"
 
 using namespace cadmate;
 
@@ -28,27 +29,19 @@ struct Workload {
 Workload& workload() {
     static Workload w;
     static bool ready = [] {
-        SynthOptions so;
-        so.seed = 4242;
-        so.count = std::getenv("CADMATE_BENCH_SWEEP_ASSEMBLIES") ? std::atoi(std::getenv("CADMATE_BENCH_SWEEP_ASSEMBLIES")) : 2;
+        const int count =
+            std::getenv("CADMATE_BENCH_SWEEP_ASSEMBLIES") ? std::atoi(std::getenv("CADMATE_BENCH_SWEEP_ASSEMBLIES")) : 2;
         const size_t max_moves =
             std::getenv("CADMATE_BENCH_SWEEP_MOVES") ? size_t(std::atoi(std::getenv("CADMATE_BENCH_SWEEP_MOVES"))) : 1000000;
-        so.min_parts = so.max_parts = 10;
-        so.part_triangles = 2000;
-        w.assemblies = synth_dataset(so);
-        Rng rng(17);
+        w.assemblies = sweep_bench::assemblies(count);
+        Rng rng(sweep_bench::kNoiseSeed);
         for (size_t i = 0; i < w.assemblies.size(); ++i) {
             const Assembly& a = w.assemblies[i];
             const Execution gt = execute_rollout(a, parse_plain(gt_plain_text(a)));
             for (const ExecutedMove& mv : gt.moves) {
                 if (w.moves.size() >= 2 * max_moves) break;
                 w.moves.push_back({i, mv});
-                ExecutedMove noisy = mv;
-                for (Action& act : noisy.actions) {
-                    for (int k = 0; k < 3; ++k) act[k] += 0.05 * rng.normal();
-                    for (int k = 3; k < 6; ++k) act[k] += 0.01 * rng.normal();
-                }
-                w.moves.push_back({i, noisy});
+                w.moves.push_back({i, sweep_bench::jittered(mv, rng)});
             }
             w.cache.get(a);  // build geometry outside the timed loop
         }

@@ -17,6 +17,7 @@
 #include "execute/execute.hpp"
 #include "sweep/sweep.hpp"
 #include "synth/synth.hpp"
+#include "sweep_workload.hpp"
 
 using namespace cadmate;
 
@@ -29,13 +30,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "usage: sweep_fingerprint [ASSEMBLIES>=1] [GT_MOVES] [TRIANGLES>=12] [DENSE 0|1]\n");
         return 2;
     }
-    SynthOptions so;  // bench_sweep's workload
-    so.seed = 4242;
-    so.count = count;
-    so.min_parts = so.max_parts = 10;
-    so.part_triangles = triangles;
-    const std::vector<Assembly> assemblies = synth_dataset(so);
-    Rng rng(17);
+    const std::vector<Assembly> assemblies = sweep_bench::assemblies(count, triangles);
+    Rng rng(sweep_bench::kNoiseSeed);
     GeometryCache cache;
     double seconds = 0;
     for (size_t i = 0; i < assemblies.size(); ++i) {
@@ -43,11 +39,7 @@ int main(int argc, char** argv) {
         const Execution gt = execute_rollout(a, parse_plain(gt_plain_text(a)));
         const auto geometry = cache.get(a);  // built outside the timed part
         for (size_t m = 0; m < gt.moves.size() && m < max_moves; ++m) {
-            ExecutedMove noisy = gt.moves[m];
-            for (Action& act : noisy.actions) {  // bench_sweep's noise, same draws
-                for (int k = 0; k < 3; ++k) act[k] += 0.05 * rng.normal();
-                for (int k = 3; k < 6; ++k) act[k] += 0.01 * rng.normal();
-            }
+            const ExecutedMove noisy = sweep_bench::jittered(gt.moves[m], rng);
             for (const ExecutedMove* move : {&gt.moves[m], static_cast<const ExecutedMove*>(&noisy)}) {
                 SweepOptions opt;
                 opt.dense = dense;
