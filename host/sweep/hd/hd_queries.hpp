@@ -181,6 +181,19 @@ CADMATE_HD bool separates(V3 axis, const V3 a[3], const V3 b[3], double tau) {
     return amax + margin < bmin || bmax + margin < amin;
 }
 
+// The axes of the separating-axis test below other than a's normal and a's in-plane edge
+// normals: b's in-plane edge normals and the nine edge-edge cross products (b's normal nb is
+// tried by the callers, first). ea, eb: the edges as triangles_separated forms them.
+CADMATE_HD bool separated_on_b_and_shared_axes(const V3 a[3], const V3 b[3], double tau, V3 nb, const V3 ea[3],
+                                               const V3 eb[3]) {
+    for (int j = 0; j < 3; ++j)
+        if (separates(cross(nb, eb[j]), a, b, tau)) return true;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            if (separates(cross(ea[i], eb[j]), a, b, tau)) return true;
+    return false;
+}
+
 // Separating-axis test: true only when the triangles are provably disjoint (some axis among
 // both face normals, the nine edge-edge cross products and the six in-plane edge normals
 // leaves a gap wider than tau times its length). Touching, coplanar-overlapping and
@@ -197,12 +210,7 @@ CADMATE_HD bool triangles_separated(const V3 a[3], const V3 b[3], double tau) {
     if (separates(na, a, b, tau) || separates(nb, a, b, tau)) return true;
     for (int i = 0; i < 3; ++i)
         if (separates(cross(na, ea[i]), a, b, tau)) return true;
-    for (int j = 0; j < 3; ++j)
-        if (separates(cross(nb, eb[j]), a, b, tau)) return true;
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            if (separates(cross(ea[i], eb[j]), a, b, tau)) return true;
-    return false;
+    return separated_on_b_and_shared_axes(a, b, tau, nb, ea, eb);
 }
 
 // Exact distance between segments p0-p1 and q0-q1 (Ericson 5.1.9).
@@ -255,6 +263,7 @@ CADMATE_HD double disjoint_triangle_distance(const V3 a[3], const V3 b[3]) {
 // sides) have boxes that overlap much of the other part: these prune most of it.
 struct QueryTriangle {
     V3 t[3];
+    V3 ea[3];  // edges as triangles_separated forms them
     V3 lo, hi;
     V3 axis[4];
     double amin[4], amax[4], margin[4];
@@ -265,7 +274,7 @@ struct QueryTriangle {
         const V3 lo0 = vmin(vmin(a, b), c), hi0 = vmax(vmax(a, b), c);
         lo = v3(lo0.x - tau, lo0.y - tau, lo0.z - tau);
         hi = v3(hi0.x + tau, hi0.y + tau, hi0.z + tau);
-        const V3 ea[3] = {b - a, c - b, a - c};
+        ea[0] = b - a, ea[1] = c - b, ea[2] = a - c;
         const V3 na = cross(ea[0], -ea[2]);
         axis[0] = na;
         for (int i = 0; i < 3; ++i) axis[1 + i] = cross(na, ea[i]);
@@ -292,13 +301,17 @@ struct QueryTriangle {
         }
         return true;
     }
-    // triangles_separated(t, s, tau) is false: s is not provably disjoint from this one.
+    // triangles_separated(t, s, tau) is false: s is not provably disjoint from this one. The
+    // same axes, this triangle's four (precomputed) first, then the rest once.
     CADMATE_HD bool touches(const V3 s[3], double tau) const {
         for (int k = 0; k < 3; ++k)  // per-triangle box first: most leaf triangles miss
             if (dmin3(s[0][k], s[1][k], s[2][k]) > hi[k] || dmax3(s[0][k], s[1][k], s[2][k]) < lo[k]) return false;
         for (int j = 0; j < 4; ++j)
             if (separates(axis[j], t, s, tau)) return false;
-        return !triangles_separated(t, s, tau);
+        const V3 eb[3] = {s[1] - s[0], s[2] - s[1], s[0] - s[2]};
+        const V3 nb = cross(eb[0], -eb[2]);
+        if (separates(nb, t, s, tau)) return false;
+        return !separated_on_b_and_shared_axes(t, s, tau, nb, ea, eb);
     }
 };
 
