@@ -8,7 +8,8 @@ set -euo pipefail
 out=$1
 src=$(mktemp --suffix=.c)
 trap 'rm -f "$src"' EXIT
-# An ICU data header would start with its size and magic bytes; an all-zero table is rejected
-# by ICU as invalid data (U_INVALID_FORMAT_ERROR), never read past.
+# An ICU data header starts with its size and magic bytes; an all-zero table is not a valid
+# one, so code that did open ICU data would get an error, not these bytes taken as data
+# (the stub is not meant to be read at all: check-icu-stub.sh shows rendering never does).
 echo '__attribute__((aligned(16))) const char icudt72_dat[64] = {0};' > "$src"
 cc -shared -fPIC -O2 -Wl,-soname,libicudata.so.72 -o "$out" "$src"
