@@ -51,6 +51,41 @@ void compute_moments(PartGeometry& g) {
     }
 }
 
+// Per-node slabs along the node's area-weighted normal (needs the moments). Kept only where
+// the slab is thinner than half the node box's smallest side: elsewhere the box prunes as
+// well and the slab test would only cost time.
+void compute_slabs(PartGeometry& g) {
+    const size_t nn = g.bvh.nodes.size();
+    g.slabs.assign(nn, hd::NodeSlab{hd::V3{0, 0, 0}, 0.0, 0.0});
+    std::vector<uint32_t> stack;
+    for (size_t k = 0; k < nn; ++k) {
+        const BvhNode& n = g.bvh.nodes[k];
+        const Vec3& na = g.moments[k].normal_area;
+        if (!(na.norm() > 0)) continue;
+        const Vec3 axis = na.normalized();
+        double lo = 1e300, hi = -1e300;
+        stack.assign(1, uint32_t(k));
+        while (!stack.empty()) {
+            const BvhNode& m = g.bvh.nodes[stack.back()];
+            stack.pop_back();
+            if (!m.leaf()) {
+                stack.push_back(m.first);
+                stack.push_back(m.first + 1);
+                continue;
+            }
+            for (uint32_t i = m.first; i < m.first + m.count; ++i)
+                for (uint32_t vi : g.tri[g.bvh.prims[i]]) {
+                    // The same double vertices and dot product as the query's projections.
+                    const double p = hd::dot(to_hd(g.v[vi]), to_hd(axis));
+                    lo = std::min(lo, p);
+                    hi = std::max(hi, p);
+                }
+        }
+        const double side = std::min({n.hi[0] - n.lo[0], n.hi[1] - n.lo[1], n.hi[2] - n.lo[2]});
+        if (hi - lo < 0.5 * double(side)) g.slabs[k] = hd::NodeSlab{to_hd(axis), lo, hi};
+    }
+}
+
 // A few deep interior points (SPEC 5: enough to catch D > eps where P <= eps): the deepest
 // points of a grid over the box, kept apart from each other.
 void compute_deep_points(PartGeometry& g) {
@@ -137,6 +172,7 @@ hd::GeomView view(const PartGeometry& g) {
     v.nodes = g.bvh.nodes.data();
     v.prims = g.bvh.prims.data();
     v.moments = reinterpret_cast<const hd::Moment*>(g.moments.data());
+    v.slabs = g.slabs.size() == g.bvh.nodes.size() ? g.slabs.data() : nullptr;
     v.deep = reinterpret_cast<const hd::Deep*>(g.deep.data());
     v.num_tri = uint32_t(g.tri.size());
     v.num_nodes = uint32_t(g.tri.empty() ? 0 : g.bvh.nodes.size());
@@ -224,6 +260,7 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
     g->bvh = build_bvh(mesh);
     if (!g->tri.empty()) {
         compute_moments(*g);
+        compute_slabs(*g);
         self_check_inside(*g);
         compute_deep_points(*g);
     }

@@ -40,6 +40,7 @@ struct PartGeometry {
     bool closed = false;                 // watertight and self-checked: inside-ness by pseudo-normals
     Bvh bvh;
     std::vector<WindingMoment> moments;  // parallel to bvh.nodes
+    std::vector<hd::NodeSlab> slabs;     // parallel to bvh.nodes (touched-triangle pruning)
     std::vector<DeepPoint> deep;         // deepest first
     Aabb box;                            // local bounding box
     double radius = 0;                   // max |v| (the local origin is the bbox centre)

@@ -155,7 +155,7 @@ __global__ void gather_hits_kernel(const unsigned long long* first_hit, uint32_t
 
 struct DeviceGeometry {
     std::weak_ptr<const PartGeometry> source;  // the host geometry it was made from
-    DeviceBuffer v, tri, normal, vertex_normal, edge_normal, vertex_reliable, edge_reliable, nodes, prims, moments, deep;
+    DeviceBuffer v, tri, normal, vertex_normal, edge_normal, vertex_reliable, edge_reliable, nodes, prims, moments, slabs, deep;
     hd::GeomView view;  // device pointers
     size_t bytes = 0;
 };
@@ -181,6 +181,7 @@ std::shared_ptr<const DeviceGeometry> upload_geometry(const std::shared_ptr<cons
     d->nodes = upload_vector(g->bvh.nodes, b);
     d->prims = upload_vector(g->bvh.prims, b);
     d->moments = upload_vector(g->moments, b);
+    d->slabs = upload_vector(g->slabs, b);
     d->deep = upload_vector(g->deep, b);
     d->view.v = d->v.as<const hd::V3>();
     d->view.tri = d->tri.as<const hd::Tri3>();
@@ -192,6 +193,7 @@ std::shared_ptr<const DeviceGeometry> upload_geometry(const std::shared_ptr<cons
     d->view.nodes = d->nodes.as<const BvhNode>();
     d->view.prims = d->prims.as<const uint32_t>();
     d->view.moments = d->moments.as<const hd::Moment>();
+    d->view.slabs = g->slabs.size() == g->bvh.nodes.size() ? d->slabs.as<const hd::NodeSlab>() : nullptr;
     d->view.deep = d->deep.as<const hd::Deep>();
     d->bytes = b;
     return d;

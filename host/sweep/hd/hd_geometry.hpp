@@ -31,6 +31,15 @@ struct Moment {
     double radius;   // max distance from centroid to the node's vertices
 };
 
+// Per-node slab: every vertex under the node projects onto the unit `axis` (the direction of
+// the node's area-weighted normal sum) within [lo, hi]. For a few adjacent faces of a curved
+// or slanted wall the slab is far thinner than the node's box, so it proves a nearby query
+// triangle disjoint from the whole node where the box cannot. Zero axis: no slab kept.
+struct NodeSlab {
+    V3 axis;
+    double lo, hi;
+};
+
 struct Deep {
     V3 p;          // part-local point inside the part
     double depth;  // its distance to the part's surface
@@ -47,6 +56,7 @@ struct GeomView {
     const BvhNode* nodes = nullptr;
     const uint32_t* prims = nullptr;
     const Moment* moments = nullptr;    // parallel to nodes
+    const NodeSlab* slabs = nullptr;    // parallel to nodes (nullptr: none)
     const Deep* deep = nullptr;
     uint32_t num_tri = 0, num_nodes = 0, num_deep = 0;
     V3 box_lo{0, 0, 0}, box_hi{0, 0, 0};  // local bounding box

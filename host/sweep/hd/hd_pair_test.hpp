@@ -355,9 +355,10 @@ private:
         V3 n;
         if (!shift_direction(&n)) return false;
         const V3 v = (kShift * tol_.eps) * n;
+        const uint32_t near_tri = touching_[0];
         touching_count_ = 0;
         if (!touching(a + v, b + v, c + v, 0)) return false;
-        return !inside(Y_, g + v);
+        return !inside_near(g + v, near_tri);
     }
 
     // outside_certificate for a whole leaf at once (its triangles, mapped, in pts): when the
@@ -390,7 +391,7 @@ private:
         // and it saves listing the touched triangles, the dearest step (every axis of the
         // separating-axis test runs for a touching pair). Only when it fails, the normal sum
         // of the touched triangles below.
-        if (hint != UINT32_MAX && !is_zero(Y_.normal[hint]) && shifted_leaf_outside(count, pts, g, Y_.normal[hint]))
+        if (hint != UINT32_MAX && !is_zero(Y_.normal[hint]) && shifted_leaf_outside(count, pts, g, Y_.normal[hint], hint))
             return true;
         touching_count_ = 0;
         for (uint32_t i = 0; i < count; ++i)
@@ -398,18 +399,29 @@ private:
         if (touching_count_ == 0) return !inside(Y_, g);
         V3 dir;
         if (!shift_direction(&dir)) return false;
-        return shifted_leaf_outside(count, pts, g, dir);
+        return shifted_leaf_outside(count, pts, g, dir, touching_[0]);
     }
 
     // The leaf's `count` triangles moved by kShift * eps along the unit `dir` meet no triangle
     // of Y, and the moved g is outside Y.
-    CADMATE_HD bool shifted_leaf_outside(uint32_t count, const V3* pts, V3 g, V3 dir) {
+    CADMATE_HD bool shifted_leaf_outside(uint32_t count, const V3* pts, V3 g, V3 dir, uint32_t hint) {
         const V3 v = (kShift * tol_.eps) * dir;
         for (uint32_t i = 0; i < count; ++i) {
             touching_count_ = 0;
             if (!touching(pts[3 * i] + v, pts[3 * i + 1] + v, pts[3 * i + 2] + v, 0)) return false;
         }
-        return !inside(Y_, g + v);
+        return !inside_near(g + v, hint);
+    }
+
+    // inside(Y_, x) with the closest-point query capped at the distance to a triangle of Y
+    // known to be near (the hint): the closest point is within that cap, so the capped query
+    // finds the same one and prunes from the start.
+    CADMATE_HD bool inside_near(V3 x, uint32_t hint) const {
+        if (!Y_.closed || hint == UINT32_MAX) return inside(Y_, x);
+        const double cap = point_triangle_distance(x, vert(Y_, hint, 0), vert(Y_, hint, 1), vert(Y_, hint, 2));
+        Hit hit = closest_point(Y_, x, cap * (1.0 + 1e-9) + 1e-300);
+        if (hit.tri == UINT32_MAX) hit = closest_point(Y_, x);
+        return inside_given_closest(Y_, x, hit);
     }
 
     // Free-space certificate: S = Y's triangles within reach of the patch; S' = those with

@@ -108,6 +108,14 @@ CADMATE_HD double point_triangle_distance(V3 p, V3 a, V3 b, V3 c, V3* closest = 
     return norm(p - q);
 }
 
+// Lower bound on the distance from x to every triangle under a node with this slab (0 when
+// it has none).
+CADMATE_HD double slab_distance(const NodeSlab& s, V3 x) {
+    if (is_zero(s.axis)) return 0.0;
+    const double p = dot(x, s.axis);
+    return dmax3(0.0, p - s.hi, s.lo - p);
+}
+
 // Closest surface point to x among those within max_dist.
 CADMATE_HD Hit closest_point(const GeomView& g, V3 x, double max_dist = 1e300) {
     Hit best;
@@ -118,8 +126,15 @@ CADMATE_HD Hit closest_point(const GeomView& g, V3 x, double max_dist = 1e300) {
     int sp = 0;
     stack[sp++] = 0;
     while (sp > 0) {
-        const BvhNode& n = g.nodes[stack[--sp]];
+        const uint32_t ni = stack[--sp];
+        const BvhNode& n = g.nodes[ni];
         if (box_distance_sq(n, x) > best_d2) continue;
+        // The node's slab bounds the distance too (a triangle it prunes is strictly farther
+        // than the best so far, so it could never be picked: the answer is the same).
+        if (g.slabs) {
+            const double s = slab_distance(g.slabs[ni], x);
+            if (s * s > best_d2 * (1.0 + 1e-12)) continue;
+        }
         if (n.leaf()) {
             for (uint32_t i = n.first; i < n.first + n.count; ++i) {
                 const uint32_t t = g.prims[i];
@@ -267,10 +282,12 @@ struct QueryTriangle {
     V3 lo, hi;
     V3 axis[4];
     double amin[4], amax[4], margin[4];
+    double margin_abs;  // tau: the test's margin along a unit axis
     bool usable[4];
 
     CADMATE_HD void set(V3 a, V3 b, V3 c, double tau) {
         t[0] = a, t[1] = b, t[2] = c;
+        margin_abs = tau;
         const V3 lo0 = vmin(vmin(a, b), c), hi0 = vmax(vmax(a, b), c);
         lo = v3(lo0.x - tau, lo0.y - tau, lo0.z - tau);
         hi = v3(hi0.x + tau, hi0.y + tau, hi0.z + tau);
@@ -287,10 +304,19 @@ struct QueryTriangle {
             margin[i] = 2.0 * tau * sqrt(len2);
         }
     }
-    // false: no triangle under node n can touch this one.
-    CADMATE_HD bool may_touch(const BvhNode& n) const {
+    // false: no triangle under node n can touch this one. `slab`: the node's (or nullptr).
+    CADMATE_HD bool may_touch(const BvhNode& n, const NodeSlab* slab) const {
         for (int k = 0; k < 3; ++k)
             if (n.lo[k] > hi[k] || n.hi[k] < lo[k]) return false;
+        // The node's own slab: this triangle wholly beyond it by twice the margin is disjoint
+        // from every triangle under the node (a plane separates them), which is what the
+        // separating-axis test proves too; it stands in for the test on a curved wall, where
+        // the node's box and this triangle's four axes overlap the wall's faces.
+        if (slab && !is_zero(slab->axis)) {
+            const double p0 = dot(t[0], slab->axis), p1 = dot(t[1], slab->axis), p2 = dot(t[2], slab->axis);
+            if (dmin3(p0, p1, p2) > slab->hi + 2.0 * margin_abs || dmax3(p0, p1, p2) < slab->lo - 2.0 * margin_abs)
+                return false;
+        }
         const V3 centre = v3(0.5 * (n.lo[0] + n.hi[0]), 0.5 * (n.lo[1] + n.hi[1]), 0.5 * (n.lo[2] + n.hi[2]));
         const V3 half = v3(0.5 * (n.hi[0] - n.lo[0]), 0.5 * (n.hi[1] - n.lo[1]), 0.5 * (n.hi[2] - n.lo[2]));
         for (int i = 0; i < 4; ++i) {
@@ -323,7 +349,7 @@ CADMATE_HD bool triangles_touching(const GeomView& g, V3 a, V3 b, V3 c, double t
     QueryTriangle q;
     q.set(a, b, c, tau);
     return visit_bvh(
-        g, [&](uint32_t, const BvhNode& n) { return q.may_touch(n); },
+        g, [&](uint32_t ni, const BvhNode& n) { return q.may_touch(n, g.slabs ? &g.slabs[ni] : nullptr); },
         [&](uint32_t i) {
             const V3 s[3] = {vert(g, i, 0), vert(g, i, 1), vert(g, i, 2)};
             if (!q.touches(s, tau)) return true;
@@ -347,10 +373,19 @@ CADMATE_HD double surface_distance_to_triangle(const GeomView& g, V3 a, V3 b, V3
         }
         return d2;
     };
+    const double margin = 2.0 * tau;  // the slab's gap is a plane's, proven with rounding to spare
     visit_bvh(
         g,
-        [&](uint32_t, const BvhNode& n) {
-            return box_gap_sq(v3(n.lo[0], n.lo[1], n.lo[2]), v3(n.hi[0], n.hi[1], n.hi[2])) < best * best;
+        [&](uint32_t ni, const BvhNode& n) {
+            if (box_gap_sq(v3(n.lo[0], n.lo[1], n.lo[2]), v3(n.hi[0], n.hi[1], n.hi[2])) >= best * best) return false;
+            // Every triangle under a node wholly beyond its slab is at least the gap away.
+            if (g.slabs && !is_zero(g.slabs[ni].axis)) {
+                const NodeSlab& sl = g.slabs[ni];
+                const double p0 = dot(a, sl.axis), p1 = dot(b, sl.axis), p2 = dot(c, sl.axis);
+                const double gap = dmax3(0.0, dmin3(p0, p1, p2) - sl.hi, sl.lo - dmax3(p0, p1, p2));
+                if (gap - margin >= best) return false;
+            }
+            return true;
         },
         [&](uint32_t i) {
             const V3 s[3] = {vert(g, i, 0), vert(g, i, 1), vert(g, i, 2)};
