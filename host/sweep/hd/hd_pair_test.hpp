@@ -291,7 +291,7 @@ private:
         } else if (!Y_.watertight && refine_separation(d, rho)) {
             return -1;
         }
-        if (Y_.watertight && outside_certificate(a, b, c, g, g_inside)) {
+        if (Y_.watertight && outside_certificate(a, b, c, g_inside)) {
             contact = true;
             return 0;
         }
@@ -345,10 +345,10 @@ private:
     // Outside certificate for a watertight Y. A patch that meets none of Y's triangles lies in
     // one piece of space off Y's surface, where the winding number is constant: g outside puts
     // the whole patch outside. A patch that only touches Y is moved by v, |v| = kShift * eps,
-    // away from the triangles it touches; if the moved patch meets none and its centre is
+    // away from the triangles it touches; if the moved patch meets none and one point of it is
     // outside, every point of the patch is within |v| of a point outside Y, so its depth is at
     // most |v| < eps + delta (the depth is 1-Lipschitz). Either way the patch is clear.
-    CADMATE_HD bool outside_certificate(V3 a, V3 b, V3 c, V3 g, bool g_inside) {
+    CADMATE_HD bool outside_certificate(V3 a, V3 b, V3 c, bool g_inside) {
         touching_count_ = 0;
         if (!touching(a, b, c, kMaxTouching)) return false;
         if (touching_count_ == 0) return !g_inside;
@@ -358,7 +358,8 @@ private:
         const uint32_t near_tri = touching_[0];
         touching_count_ = 0;
         if (!touching(a + v, b + v, c + v, 0)) return false;
-        return !inside_near(g + v, near_tri);
+        const V3 pts[3] = {a, b, c};
+        return !shifted_inside(pts, 3, v, near_tri);
     }
 
     // outside_certificate for a whole leaf at once (its triangles, mapped, in pts): when the
@@ -391,7 +392,7 @@ private:
         // and it saves listing the touched triangles, the dearest step (every axis of the
         // separating-axis test runs for a touching pair). Only when it fails, the normal sum
         // of the touched triangles below.
-        if (hint != UINT32_MAX && !is_zero(Y_.normal[hint]) && shifted_leaf_outside(count, pts, g, Y_.normal[hint], hint))
+        if (hint != UINT32_MAX && !is_zero(Y_.normal[hint]) && shifted_leaf_outside(count, pts, Y_.normal[hint], hint))
             return true;
         touching_count_ = 0;
         for (uint32_t i = 0; i < count; ++i)
@@ -399,26 +400,35 @@ private:
         if (touching_count_ == 0) return !inside(Y_, g);
         V3 dir;
         if (!shift_direction(&dir)) return false;
-        return shifted_leaf_outside(count, pts, g, dir, touching_[0]);
+        return shifted_leaf_outside(count, pts, dir, touching_[0]);
     }
 
     // The leaf's `count` triangles moved by kShift * eps along the unit `dir` meet no triangle
-    // of Y, and the moved g is outside Y.
-    CADMATE_HD bool shifted_leaf_outside(uint32_t count, const V3* pts, V3 g, V3 dir, uint32_t hint) {
+    // of Y, and the moved leaf is outside Y (one point of it decides).
+    CADMATE_HD bool shifted_leaf_outside(uint32_t count, const V3* pts, V3 dir, uint32_t hint) {
         const V3 v = (kShift * tol_.eps) * dir;
         for (uint32_t i = 0; i < count; ++i) {
             touching_count_ = 0;
             if (!touching(pts[3 * i] + v, pts[3 * i + 1] + v, pts[3 * i + 2] + v, 0)) return false;
         }
-        return !inside_near(g + v, hint);
+        return !shifted_inside(pts, int(3 * count), v, hint);
     }
 
-    // inside(Y_, x) with the closest-point query capped at the distance to a triangle of Y
-    // known to be near (the hint): the closest point is within that cap, so the capped query
-    // finds the same one and prunes from the start.
-    CADMATE_HD bool inside_near(V3 x, uint32_t hint) const {
-        if (!Y_.closed || hint == UINT32_MAX) return inside(Y_, x);
-        const double cap = point_triangle_distance(x, vert(Y_, hint, 0), vert(Y_, hint, 1), vert(Y_, hint, 2));
+    // Inside-ness of a patch moved by v (its points pts[0..np) before the move) that is
+    // connected and meets no triangle of Y: all of it lies on one side of Y's surface, so any
+    // of its points decides. The one taken is the moved point nearest a triangle of Y known
+    // to be near (the hint), and its closest-point query is capped at that distance: the
+    // closest point is within the cap, so the capped query finds it and prunes from the start
+    // (a patch's centre can be far from Y when the patch is long: a cylinder's side faces).
+    CADMATE_HD bool shifted_inside(const V3* pts, int np, V3 v, uint32_t hint) const {
+        if (!Y_.closed || hint == UINT32_MAX) return inside(Y_, pts[0] + v);
+        V3 x = pts[0] + v;
+        double cap = 1e300;
+        for (int k = 0; k < np; ++k) {
+            const V3 p = pts[k] + v;
+            const double d = point_triangle_distance(p, vert(Y_, hint, 0), vert(Y_, hint, 1), vert(Y_, hint, 2));
+            if (d < cap) cap = d, x = p;
+        }
         Hit hit = closest_point(Y_, x, cap * (1.0 + 1e-9) + 1e-300);
         if (hit.tri == UINT32_MAX) hit = closest_point(Y_, x);
         return inside_given_closest(Y_, x, hit);
@@ -543,9 +553,16 @@ CADMATE_HD bool probe_deep(const GeomView& X, const GeomView& Y, const M3& R, V3
     for (uint32_t i = 0; i < X.num_deep; ++i) {
         const Deep dp = X.deep[i];
         const V3 y = R * dp.p + t;
-        if (!inside(Y, y)) continue;
+        // A closed surface encloses nothing outside its box (winding number 0 there).
+        if (Y.closed && (y.x < Y.box_lo.x || y.y < Y.box_lo.y || y.z < Y.box_lo.z || y.x > Y.box_hi.x ||
+                         y.y > Y.box_hi.y || y.z > Y.box_hi.z))
+            continue;
+        // On a closed Y one closest-point query serves both inside-ness and the depth.
+        if (!Y.closed && !(winding_number(Y, y) >= 0.5)) continue;
+        const Hit hit = closest_point(Y, y);
+        if (Y.closed && !inside_given_closest(Y, y, hit)) continue;
         *contained = true;
-        const double dy = closest_point(Y, y).dist;
+        const double dy = hit.dist;
         const double shared = dmin(dp.depth, dy);
         if (shared > tol.eps) {
             res.collide = true;
