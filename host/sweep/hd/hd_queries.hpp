@@ -282,7 +282,8 @@ struct QueryTriangle {
     V3 lo, hi;
     V3 axis[4];
     double amin[4], amax[4], margin[4];
-    double margin_abs;  // tau: the test's margin along a unit axis
+    double sep_margin[4];  // separates()'s margin on each axis: tau * |axis|
+    double margin_abs;     // tau: the test's margin along a unit axis
     bool usable[4];
 
     CADMATE_HD void set(V3 a, V3 b, V3 c, double tau) {
@@ -301,9 +302,20 @@ struct QueryTriangle {
             amax[i] = dmax3(p0, p1, p2);
             const double len2 = norm2(axis[i]);
             usable[i] = len2 > 1e-30;
+            sep_margin[i] = tau * sqrt(len2);
             margin[i] = 2.0 * tau * sqrt(len2);
         }
     }
+    // separates(axis[j], t, s, tau), with this triangle's projections and the margin
+    // precomputed (the same expressions, so the same bits).
+    CADMATE_HD bool separates_on_own_axis(int j, const V3 s[3]) const {
+        if (!usable[j]) return false;
+        const double pb0 = dot(s[0], axis[j]), pb1 = dot(s[1], axis[j]), pb2 = dot(s[2], axis[j]);
+        const double bmin = dmin3(pb0, pb1, pb2), bmax = dmax3(pb0, pb1, pb2);
+        if (!(amax[j] < bmin) && !(bmax < amin[j])) return false;
+        return amax[j] + sep_margin[j] < bmin || bmax + sep_margin[j] < amin[j];
+    }
+
     // false: no triangle under node n can touch this one. `slab`: the node's (or nullptr).
     CADMATE_HD bool may_touch(const BvhNode& n, const NodeSlab* slab) const {
         for (int k = 0; k < 3; ++k)
@@ -330,10 +342,8 @@ struct QueryTriangle {
     // triangles_separated(t, s, tau) is false: s is not provably disjoint from this one. The
     // same axes, this triangle's four (precomputed) first, then the rest once.
     CADMATE_HD bool touches(const V3 s[3], double tau) const {
-        for (int k = 0; k < 3; ++k)  // per-triangle box first: most leaf triangles miss
-            if (dmin3(s[0][k], s[1][k], s[2][k]) > hi[k] || dmax3(s[0][k], s[1][k], s[2][k]) < lo[k]) return false;
         for (int j = 0; j < 4; ++j)
-            if (separates(axis[j], t, s, tau)) return false;
+            if (separates_on_own_axis(j, s)) return false;
         const V3 eb[3] = {s[1] - s[0], s[2] - s[1], s[0] - s[2]};
         const V3 nb = cross(eb[0], -eb[2]);
         if (separates(nb, t, s, tau)) return false;
