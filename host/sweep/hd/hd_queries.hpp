@@ -116,6 +116,15 @@ CADMATE_HD double slab_distance(const NodeSlab& s, V3 x) {
     return dmax3(0.0, p - s.hi, s.lo - p);
 }
 
+// True when triangle (a, b, c) lies wholly beyond the slab by more than m along its axis:
+// every triangle under the node is then farther than m from it. Call it only for a kept slab
+// (nonzero axis). (A bool with early exits, not the gap itself: it is on the touched-triangle
+// query's hot path, where computing the gap cost 11%.)
+CADMATE_HD bool slab_beyond(const NodeSlab& s, V3 a, V3 b, V3 c, double m) {
+    const double p0 = dot(a, s.axis), p1 = dot(b, s.axis), p2 = dot(c, s.axis);
+    return dmin3(p0, p1, p2) > s.hi + m || dmax3(p0, p1, p2) < s.lo - m;
+}
+
 // Closest surface point to x among those within max_dist.
 CADMATE_HD Hit closest_point(const GeomView& g, V3 x, double max_dist = 1e300) {
     Hit best;
@@ -281,8 +290,8 @@ struct QueryTriangle {
     V3 ea[3];  // edges as triangles_separated forms them
     V3 lo, hi;
     V3 axis[4];
-    double amin[4], amax[4], margin[4];
-    double sep_margin[4];  // separates()'s margin on each axis: tau * |axis|
+    double amin[4], amax[4];
+    double sep_margin[4];  // separates()'s margin on each axis: tau * |axis| (a node's: twice it)
     double margin_abs;     // tau: the test's margin along a unit axis
     bool usable[4];
 
@@ -303,7 +312,6 @@ struct QueryTriangle {
             const double len2 = norm2(axis[i]);
             usable[i] = len2 > 1e-30;
             sep_margin[i] = tau * sqrt(len2);
-            margin[i] = 2.0 * tau * sqrt(len2);
         }
     }
     // separates(axis[j], t, s, tau), with this triangle's projections and the margin
@@ -324,18 +332,15 @@ struct QueryTriangle {
         // from every triangle under the node (a plane separates them), which is what the
         // separating-axis test proves too; it stands in for the test on a curved wall, where
         // the node's box and this triangle's four axes overlap the wall's faces.
-        if (slab && !is_zero(slab->axis)) {
-            const double p0 = dot(t[0], slab->axis), p1 = dot(t[1], slab->axis), p2 = dot(t[2], slab->axis);
-            if (dmin3(p0, p1, p2) > slab->hi + 2.0 * margin_abs || dmax3(p0, p1, p2) < slab->lo - 2.0 * margin_abs)
-                return false;
-        }
+        if (slab && !is_zero(slab->axis) && slab_beyond(*slab, t[0], t[1], t[2], 2.0 * margin_abs)) return false;
         const V3 centre = v3(0.5 * (n.lo[0] + n.hi[0]), 0.5 * (n.lo[1] + n.hi[1]), 0.5 * (n.lo[2] + n.hi[2]));
         const V3 half = v3(0.5 * (n.hi[0] - n.lo[0]), 0.5 * (n.hi[1] - n.lo[1]), 0.5 * (n.hi[2] - n.lo[2]));
         for (int i = 0; i < 4; ++i) {
             if (!usable[i]) continue;
             const double pc = dot(centre, axis[i]);
             const double r = half.x * fabs(axis[i].x) + half.y * fabs(axis[i].y) + half.z * fabs(axis[i].z);
-            if (pc - r > amax[i] + margin[i] || pc + r < amin[i] - margin[i]) return false;
+            const double margin = 2.0 * sep_margin[i];
+            if (pc - r > amax[i] + margin || pc + r < amin[i] - margin) return false;
         }
         return true;
     }
@@ -389,12 +394,7 @@ CADMATE_HD double surface_distance_to_triangle(const GeomView& g, V3 a, V3 b, V3
         [&](uint32_t ni, const BvhNode& n) {
             if (box_gap_sq(v3(n.lo[0], n.lo[1], n.lo[2]), v3(n.hi[0], n.hi[1], n.hi[2])) >= best * best) return false;
             // Every triangle under a node wholly beyond its slab is at least the gap away.
-            if (g.slabs && !is_zero(g.slabs[ni].axis)) {
-                const NodeSlab& sl = g.slabs[ni];
-                const double p0 = dot(a, sl.axis), p1 = dot(b, sl.axis), p2 = dot(c, sl.axis);
-                const double gap = dmax3(0.0, dmin3(p0, p1, p2) - sl.hi, sl.lo - dmax3(p0, p1, p2));
-                if (gap - margin >= best) return false;
-            }
+            if (g.slabs && !is_zero(g.slabs[ni].axis) && slab_beyond(g.slabs[ni], a, b, c, best + margin)) return false;
             return true;
         },
         [&](uint32_t i) {
