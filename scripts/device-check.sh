@@ -326,9 +326,12 @@ stage_rollout4b() {
   say "--- cadmate rollout: exit $rc"
   [ $rc -eq 0 ] || STATUS=1
   grep -E 'rollout: (model loaded|[0-9]+ conversations|time split|scoring)|score:' "$OUT/rollout4b.log" | tee -a "$LOG"
-  say "--- cadmate bench --workload reward on the same assemblies, 8 rollouts around the GT each (cuda)"
+  # RO_BENCH_ROLLOUTS (default 64 x 8): fewer when the GT-like sweeps would outrun the stage's
+  # timeout (contact poses: ~7 ms each on a CPU core); the report gives seconds a rollout.
+  local nb=${RO_BENCH_ROLLOUTS:-$(( ${RO_ASSEMBLIES:-64} * 8 ))}
+  say "--- cadmate bench --workload reward on the same assemblies, $nb rollouts around the GT (cuda)"
   timeout "${RO_BENCH_TIMEOUT:-150}" "$BIN/cadmate" --log-level warn bench --workload reward --dataset "$W/ds" \
-    --rollouts $(( ${RO_ASSEMBLIES:-64} * 8 )) --device cuda --repeats 1 --warmup 0 > "$OUT/rollout4b_sweep.json" 2>> "$LOG" || STATUS=1
+    --rollouts "$nb" --device cuda --repeats 1 --warmup 0 > "$OUT/rollout4b_sweep.json" 2>> "$LOG" || STATUS=1
   cut -c1-600 "$OUT/rollout4b_sweep.json" | tee -a "$LOG"
   python3 - "$OUT/rollout4b.log" "$OUT/rollout4b_sweep.json" "$rc" >> "$FIG_LINES" <<'PY'
 import json, re, sys
