@@ -141,6 +141,12 @@ TEST(Advantages, SingletonAndConstantGroupsGetZero) {
     RewardConfig c;
     EXPECT_EQ(group_advantages({0.7}, c), std::vector<double>{0.0});
     for (double v : group_advantages({0.3, 0.3, 0.3}, c)) EXPECT_DOUBLE_EQ(v, 0.0);
+    // advantage_eps = 0 is a valid config (the bare std); a constant group must not give 0 / 0.
+    c.advantage_eps = 0.0;
+    for (double v : group_advantages({1.0, 1.0, 1.0, 1.0}, c)) EXPECT_EQ(v, 0.0);
+    const auto a = group_advantages({1, 3}, c);  // unbiased std sqrt(2)
+    EXPECT_NEAR(a[0], -1.0 / std::sqrt(2.0), 1e-15);
+    EXPECT_NEAR(a[1], 1.0 / std::sqrt(2.0), 1e-15);
 }
 
 TEST(Advantages, BatchGroupsByKeyAndSkipsBadLines) {

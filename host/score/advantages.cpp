@@ -16,7 +16,11 @@ std::vector<double> group_advantages(const std::vector<double>& r, const RewardC
     for (double x : r) ss += (x - mean) * (x - mean);
     const double denom = c.std_convention == StdConvention::Unbiased ? double(k - 1) : double(k);
     const double sd = std::sqrt(ss / denom);
-    for (size_t j = 0; j < k; ++j) a[j] = (r[j] - mean) / (sd + c.advantage_eps);
+    // A constant group with advantage_eps = 0 (allowed: configs may ask for the bare std) has
+    // nothing to normalise: every member is at the mean, so 0, not 0 / 0.
+    const double scale = sd + c.advantage_eps;
+    if (scale == 0.0) return a;
+    for (size_t j = 0; j < k; ++j) a[j] = (r[j] - mean) / scale;
     return a;
 }
 
