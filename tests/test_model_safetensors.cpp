@@ -194,6 +194,11 @@ TEST(ModelCheckpoint, ConfigValidation) {
     no_hd.replace(no_hd.find("\"head_dim\":2,"), 13, "");
     no_hd.replace(no_hd.find("\"num_hidden_layers\":0"), 21, "\"num_hidden_layers\":1");
     EXPECT_EQ(parse_qwen3_config(no_hd, "c.json").head_dim, 2);  // hidden / heads
+    // More heads than hidden units and no head_dim: the default hidden / heads is 0, which
+    // passes "even" but is no shape at all.
+    std::string zero_hd = no_hd;
+    zero_hd.replace(zero_hd.find("\"num_attention_heads\":1"), 23, "\"num_attention_heads\":4");
+    EXPECT_THROW(parse_qwen3_config(zero_hd, "c.json"), ModelError);
     std::string scaled = no_hd;
     scaled.replace(scaled.size() - 1, 1, R"(,"rope_scaling":{"rope_type":"yarn","factor":4}})");
     EXPECT_THROW(parse_qwen3_config(scaled, "c.json"), ModelError);

@@ -81,6 +81,8 @@ Qwen3Config parse_qwen3_config_object(const nlohmann::json& j, const std::string
     }
     if (j.contains("hidden_act") && j["hidden_act"] != "silu")
         throw ModelError(label + ": hidden_act must be 'silu'");
+    // (The default hidden_size / num_attention_heads is 0 when there are more heads than units.)
+    if (c.head_dim <= 0) throw ModelError(label + ": head_dim must be positive (give it, or hidden_size >= num_attention_heads)");
     if (c.head_dim % 2 != 0) throw ModelError(label + ": head_dim must be even (RoPE)");
     if (c.num_attention_heads % c.num_key_value_heads != 0)
         throw ModelError(label + ": num_attention_heads must be a multiple of num_key_value_heads");
