@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "data/errors.hpp"
 #include "execute/execute.hpp"
 #include "parse/action_format.hpp"
 #include "score/advantages.hpp"
@@ -186,6 +187,15 @@ TEST(RewardConfig, ParsesKeysAndRejectsUnknownOnes) {
     }
     EXPECT_THROW(parse_reward_config(R"({"tau_r": 0})", "c"), std::exception);
     EXPECT_THROW(parse_reward_config(R"({"std": "ddof2"})", "c"), std::exception);
+    // A number beyond double's range is nlohmann's out_of_range, not a parse_error: it too
+    // must be a DataError naming the file (fuzz_config_texts found it escaping).
+    try {
+        parse_reward_config(R"({"w_spatial": 1e400})", "cfg.json");
+        FAIL() << "an overflowing number accepted";
+    } catch (const DataError& e) {
+        EXPECT_EQ(e.file(), "cfg.json");
+        EXPECT_NE(std::string(e.what()).find("invalid JSON"), std::string::npos) << e.what();
+    }
 }
 
 TEST(RewardConfig, ShippedConfigEqualsBuiltInDefaults) {

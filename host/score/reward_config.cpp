@@ -19,7 +19,7 @@ RewardConfig parse_reward_config(const std::string& text, const std::string& nam
     nlohmann::json j;
     try {
         j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number beyond double
         throw DataError(name, "", std::string("invalid JSON: ") + e.what());
     }
     if (!j.is_object()) throw DataError(name, "", "expected a JSON object");
