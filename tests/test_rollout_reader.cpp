@@ -20,6 +20,13 @@ TEST(RolloutReader, BadLinesNameLineAndField) {
     EXPECT_NE(err(R"({"assembly": "a", "text": "x", "mode": "multi"})").find("mode: expected"), std::string::npos);
     EXPECT_NE(err(R"({"assembly": "a", "text": "x", "rollout": 1.5})").find("rollout: expected an integer"),
               std::string::npos);
+    // Beyond 2^53 an index would not come back as written (wrapping above 2^63, or the next
+    // default index overflowing): refused, naming the field.
+    for (const char* big : {"18446744073709551615", "9223372036854775807", "9007199254740993", "-9007199254740993"})
+        EXPECT_NE(err(std::string(R"({"assembly": "a", "text": "x", "rollout": )") + big + "}").find("rollout: expected an integer"),
+                  std::string::npos) << big;
+    EXPECT_EQ(err(R"({"assembly": "a", "text": "x", "rollout": 9007199254740992})"), "");
+    EXPECT_EQ(err(R"({"assembly": "a", "text": "x", "rollout": -3})"), "");
     EXPECT_NE(err(R"({"assembly": "a", "text": "x", "group": 1})").find("group: expected a string"), std::string::npos);
     EXPECT_EQ(err(R"({"assembly": "a", "text": "x"})"), "");
 }

@@ -16,6 +16,16 @@ std::string at(const std::string& source, size_t line_no, const std::string& fie
     return fmt::format("{}: line {}{}{}", source, line_no, field.empty() ? "" : ": ", field);
 }
 
+// An index every JSON reader holds exactly (2^53: a double's integers), so the output echoes
+// what came in: a larger one would wrap (unsigned above 2^63) or overflow the next default.
+bool rollout_index_ok(const nlohmann::json& v) {
+    constexpr long long kMax = 1LL << 53;
+    if (v.is_number_unsigned()) return v.get<unsigned long long>() <= static_cast<unsigned long long>(kMax);
+    if (!v.is_number_integer()) return false;
+    const long long x = v.get<long long>();
+    return x >= -kMax && x <= kMax;
+}
+
 }  // namespace
 
 RolloutRecord parse_rollout_line(std::string_view line, size_t line_no, const std::string& source) {
@@ -39,7 +49,7 @@ RolloutRecord parse_rollout_line(std::string_view line, size_t line_no, const st
     // Keep the ids even when a later field is bad, so the error line can name them.
     if (auto it = j.find("assembly"); it != j.end() && it->is_string()) r.assembly = it->get<std::string>();
     if (auto it = j.find("group"); it != j.end() && it->is_string()) r.group = it->get<std::string>();
-    if (auto it = j.find("rollout"); it != j.end() && it->is_number_integer()) {
+    if (auto it = j.find("rollout"); it != j.end() && rollout_index_ok(*it)) {
         r.rollout = it->get<long long>();
         r.has_rollout = true;
     }
@@ -49,8 +59,8 @@ RolloutRecord parse_rollout_line(std::string_view line, size_t line_no, const st
     if (!a->is_string() || a->get_ref<const std::string&>().empty()) return fail("assembly", "expected a non-empty string");
     if (auto g = j.find("group"); g != j.end() && !g->is_string()) return fail("group", "expected a string");
     if (r.group.empty()) r.group = r.assembly;
-    if (auto ro = j.find("rollout"); ro != j.end() && !ro->is_number_integer())
-        return fail("rollout", "expected an integer");
+    if (auto ro = j.find("rollout"); ro != j.end() && !rollout_index_ok(*ro))
+        return fail("rollout", "expected an integer within +-2^53");
 
     auto turns = j.find("turns");
     auto text = j.find("text");
