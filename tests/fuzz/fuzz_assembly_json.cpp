@@ -25,7 +25,7 @@ using namespace cadmate;
 const char* kFile = "<fuzz>/assembly.json";
 
 void check_gt_passes(const Assembly& a) {
-    if (!a.has_order || a.order.size() != a.movable_count()) return;
+    if (!a.has_order) return;  // (validated: a given order lists every movable part once)
     for (const Part& p : a.parts)
         if (p.id != a.base && !p.has_trajectory) return;
     Dataset ds;

@@ -51,9 +51,7 @@ void check_score(const RolloutRecord& rec, const RolloutResult& res, const Rewar
     if (!std::isfinite(s.reward) || std::abs(s.reward - r) > 1e-12) std::abort();
     const Assembly* a = dataset().find(rec.assembly);
     if (a == nullptr) std::abort();  // scored against an assembly the dataset lacks
-    size_t movable = 0;
-    for (const auto& p : a->parts) movable += p.id != a->base;
-    if (s.parts.size() != movable) std::abort();
+    if (s.parts.size() != a->movable_count()) std::abort();
     bool all_within = true;
     for (const PartScore& p : s.parts) {
         if (!std::isfinite(p.dt) || !std::isfinite(p.dr) || p.dt < 0 || p.dr < 0) std::abort();
