@@ -5,7 +5,8 @@
 // s, other part, the depth's bits), checked poses, pair tests and patches; then the total
 // sweep time on stderr. Two builds that print the same lines (but for the patches, when a
 // certificate changes) reach the same verdicts; their times are the speed-up.
-//   sweep_fingerprint [ASSEMBLIES=1] [GT_MOVES_PER_ASSEMBLY=3] [TRIANGLES=2000] [DENSE=0]
+//   sweep_fingerprint [ASSEMBLIES=1] [GT_MOVES_PER_ASSEMBLY=3] [TRIANGLES=2000] [MODE=0]
+// MODE 0: the default sweep, 1: dense, 2: the default without chunk certificates.
 #include <chrono>
 #include <cinttypes>
 #include <cstdio>
@@ -25,9 +26,10 @@ int main(int argc, char** argv) {
     const int count = argc > 1 ? std::atoi(argv[1]) : 1;
     const size_t max_moves = argc > 2 ? size_t(std::atoi(argv[2])) : 3;
     const int triangles = argc > 3 ? std::atoi(argv[3]) : 2000;
-    const bool dense = argc > 4 && std::atoi(argv[4]) != 0;
-    if (count < 1 || triangles < 12) {
-        std::fprintf(stderr, "usage: sweep_fingerprint [ASSEMBLIES>=1] [GT_MOVES] [TRIANGLES>=12] [DENSE 0|1]\n");
+    const int mode = argc > 4 ? std::atoi(argv[4]) : 0;
+    const bool dense = mode == 1;
+    if (count < 1 || triangles < 12 || mode < 0 || mode > 2) {
+        std::fprintf(stderr, "usage: sweep_fingerprint [ASSEMBLIES>=1] [GT_MOVES] [TRIANGLES>=12] [MODE 0 default|1 dense|2 no chunks]\n");
         return 2;
     }
     const std::vector<Assembly> assemblies = sweep_bench::assemblies(count, triangles);
@@ -43,6 +45,7 @@ int main(int argc, char** argv) {
             for (const ExecutedMove* move : {&gt.moves[m], static_cast<const ExecutedMove*>(&noisy)}) {
                 SweepOptions opt;
                 opt.dense = dense;
+                opt.chunk_certificates = mode != 2;
                 SweepStats stats;
                 const auto t0 = std::chrono::steady_clock::now();
                 const TurnCollision tc = sweep_move(a, *geometry, *move, opt, &stats);
@@ -50,14 +53,16 @@ int main(int argc, char** argv) {
                 uint64_t depth_bits = 0;
                 if (tc.contact) std::memcpy(&depth_bits, &tc.contact->depth, sizeof depth_bits);
                 std::printf("assembly %zu move %zu collided %d action %zu s %.17g with %s depth_bits %016" PRIx64
-                            " checked %" PRIu64 " pair_tests %" PRIu64 " patches %" PRIu64 "\n",
+                            " checked %" PRIu64 " pair_tests %" PRIu64 " patches %" PRIu64 " chunks %" PRIu64
+                            "/%" PRIu64 " shallow %" PRIu64 "\n",
                             i, m, int(tc.collided), tc.contact ? tc.contact->action : size_t(0),
                             tc.contact ? tc.contact->s : 0.0, tc.contact ? tc.contact->with.c_str() : "-", depth_bits,
-                            stats.checked, stats.pair_tests, stats.patches);
+                            stats.checked, stats.pair_tests, stats.patches, stats.chunks_proven, stats.chunk_tries,
+                            stats.shallow_tests);
             }
         }
     }
     std::fprintf(stderr, "sweep_fingerprint: sweep time %.3f s (%s sweep, one thread)\n", seconds,
-                 dense ? "dense" : "default");
+                 dense ? "dense" : (mode == 2 ? "default, no chunk certificates" : "default"));
     return 0;
 }

@@ -2,10 +2,16 @@
 
 #include <cmath>
 
+#include "sweep/chunk_certificate.hpp"
 #include "sweep/hd/hd_pair_test.hpp"
 #include "sweep/hd/hd_pose.hpp"
 
 namespace cadmate {
+
+namespace {
+// Chunk lengths in checked poses: doubled after each proof, halved after each failure.
+constexpr size_t kFirstChunk = 8, kMinChunk = 2, kMaxChunk = 1024;
+}  // namespace
 
 double action_displacement_bound(const Action& a, double radius) {
     return hd::action_displacement_bound(a.data(), radius);
@@ -49,6 +55,11 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
         hd::GeomView geom;
         hd::Rigid T;
         double budget = -1;  // displacement still proven safe; < 0 forces a test
+        // Chunk certificates: poses k <= chunk_end of action chunk_action are proven shallow.
+        size_t chunk_action = SIZE_MAX, chunk_end = 0;
+        size_t chunk_len = kFirstChunk;  // poses the next try covers
+        size_t retry_at = 0;             // first pose of the action the next try may start at
+        bool contact = false;            // the last full test cleared it in contact (no clearance)
     };
     std::vector<Other> others;
     for (size_t j = 0; j < a.parts.size(); ++j) {
@@ -65,12 +76,43 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
     // colliding part: a pair skipped here is proven max(P, D) < eps - delta, which dense
     // also reports clear, so both sweeps name the same contact at the same pose.
     const hd::GeomView moving_view = view(*moving);
-    auto test_pairs = [&](const hd::Rigid& T, size_t action, double s) {
+    // In contact (no clearance to skip by) the skipping sweep tries to prove the next poses of
+    // the action at once: where that holds, the pair's verdict at each of them needs only the
+    // broad phase and D's probes (hd::test_pair_shallow_surfaces), the dense verdict bit for bit.
+    const bool chunks = !opt.dense && opt.chunk_certificates;
+    auto proven_shallow = [&](Other& o, size_t action, size_t k, size_t n, const Pose& from, const Action& act) {
+        if (o.chunk_action == action && k <= o.chunk_end) return true;
+        if (!chunks || !o.contact || k < o.retry_at || k >= n) return false;
+        const size_t end = std::min(n, k + o.chunk_len);
+        ++local.chunk_tries;
+        const ChunkMotion m =
+            chunk_motion(o.T, from.data(), act.data(), double(k) / double(n), double(end) / double(n), moving->radius);
+        if (surfaces_shallow_over_chunk(moving_view, o.geom, m, opt.eps)) {
+            ++local.chunks_proven;
+            o.chunk_action = action;
+            o.chunk_end = end;
+            o.chunk_len = std::min(kMaxChunk, 2 * o.chunk_len);
+            return true;
+        }
+        // Shorter next time; at the shortest, let a few poses pass before trying again.
+        o.retry_at = k + (o.chunk_len <= kMinChunk ? kMinChunk * 4 : 1);
+        o.chunk_len = std::max(kMinChunk, o.chunk_len / 2);
+        return false;
+    };
+    auto test_pairs = [&](const hd::Rigid& T, size_t action, size_t k, size_t n, const Pose& from, const Action& act) {
+        const double s = double(k) / double(n);
         for (Other& o : others) {
             if (!opt.dense && o.budget > 0) continue;
-            const PairResult r = hd::test_pair(moving_view, T, o.geom, o.T, tol);
-            ++local.pair_tests;
-            local.patches += r.patches;
+            PairResult r;
+            if (proven_shallow(o, action, k, n, from, act)) {
+                r = hd::test_pair_shallow_surfaces(moving_view, T, o.geom, o.T, tol);
+                ++local.shallow_tests;
+            } else {
+                r = hd::test_pair(moving_view, T, o.geom, o.T, tol);
+                ++local.pair_tests;
+                local.patches += r.patches;
+                o.contact = !r.collide && !(r.clearance > 0);
+            }
             if (r.collide) {
                 out.collided = true;
                 out.contact = Contact{action, s, a.parts[o.part].id, r.depth};
@@ -89,6 +131,7 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
         const size_t n = size_t(hd::action_steps(bound, opt.step));
         const double per_step = bound / double(n);
         tol.step = per_step;  // the same in dense and skipping sweeps: same pair verdicts
+        for (Other& o : others) o.retry_at = 0;
         for (size_t k = first_pose ? 0 : 1; k <= n; ++k) {
             ++local.poses;
             const double s = double(k) / double(n);
@@ -102,7 +145,7 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
             Pose at;
             hd::lerp_pose(start.data(), act.data(), s, at.data());
             const hd::Rigid T = hd::pose_rigid(at.data());
-            const bool hit = test_pairs(T, ai, s);
+            const bool hit = test_pairs(T, ai, k, n, start, act);
             if (hit) break;
         }
         start = add(start, act);

@@ -21,19 +21,26 @@ struct SweepOptions {
     double eps = 0.01;
     double step = 0.01;
     bool dense = false;
+    // Skipping sweep only: prove runs of contact poses at once (sweep/chunk_certificate.hpp).
+    bool chunk_certificates = true;
     bool collide_with_all = false;  // SPEC 4 option: unplaced parts at their current (initial) poses too
 };
 
 struct SweepStats {
     uint64_t poses = 0;    // poses on the dense schedule
     uint64_t checked = 0;  // poses actually tested
-    uint64_t pair_tests = 0;
+    uint64_t pair_tests = 0;  // full pair tests
     uint64_t patches = 0;
+    uint64_t chunk_tries = 0, chunks_proven = 0;
+    uint64_t shallow_tests = 0;  // pair verdicts at poses a chunk certificate covers (broad phase and D only)
     void add(const SweepStats& o) {
         poses += o.poses;
         checked += o.checked;
         pair_tests += o.pair_tests;
         patches += o.patches;
+        chunk_tries += o.chunk_tries;
+        chunks_proven += o.chunks_proven;
+        shallow_tests += o.shallow_tests;
     }
 };
 

@@ -573,32 +573,62 @@ CADMATE_HD bool probe_deep(const GeomView& X, const GeomView& Y, const M3& R, V3
     return false;
 }
 
-// A at pose TA, B at pose TB (part-local -> world).
-CADMATE_HD PairResult test_pair(const GeomView& A, const Rigid& TA, const GeomView& B, const Rigid& TB,
-                                const PairTolerance& tol) {
-    PairResult res;
-    const double margin = tol.eps - tol.delta;  // how far surfaces may move into each other and stay clear
+// The relative transforms of a pair: A-local -> B-local and back.
+struct PairFrames {
+    M3 R_ab, R_ba;
+    V3 t_ab, t_ba;
+};
 
+// What test_pair decides before looking at the surfaces: the broad phase (boxes apart: clear,
+// with that clearance) and D's probes (a shared depth above eps: collide). true when decided.
+// `contained`: some deep point of one part lies inside the other.
+CADMATE_HD bool pair_prelude(const GeomView& A, const Rigid& TA, const GeomView& B, const Rigid& TB,
+                             const PairTolerance& tol, PairFrames* f, bool* contained, PairResult& res) {
     // Broad phase: boxes apart -> the surfaces are at least that far apart.
     V3 alo, ahi, blo, bhi;
     world_box(A, TA, &alo, &ahi);
     world_box(B, TB, &blo, &bhi);
     const double gap = box_gap(alo, ahi, blo, bhi);
     if (gap > 0) {
-        res.clearance = gap + margin;
-        return res;
+        res.clearance = gap + (tol.eps - tol.delta);
+        return true;
     }
-
-    // A-local -> B-local and back.
     const M3 RBt = transpose(TB.R);
-    const M3 R_ab = RBt * TA.R;
-    const V3 t_ab = RBt * (TA.t - TB.t);
-    const M3 R_ba = transpose(R_ab);
-    const V3 t_ba = -(R_ba * t_ab);
+    f->R_ab = RBt * TA.R;
+    f->t_ab = RBt * (TA.t - TB.t);
+    f->R_ba = transpose(f->R_ab);
+    f->t_ba = -(f->R_ba * f->t_ab);
+    *contained = false;
+    return probe_deep(A, B, f->R_ab, f->t_ab, tol, contained, res) ||
+           probe_deep(B, A, f->R_ba, f->t_ba, tol, contained, res);
+}
 
+// test_pair's verdict at a pose where every surface point of each part is already proven no
+// deeper than eps in the other (the CPU sweep's chunk certificates): then the surfaces' part
+// of the test can only clear (its lower bounds are depths of surface points), so the verdict
+// is the prelude's, or clear. Collision flag and depth are test_pair's bit for bit; the
+// clearance is 0 where test_pair may prove more (a smaller clearance only tests more poses).
+CADMATE_HD PairResult test_pair_shallow_surfaces(const GeomView& A, const Rigid& TA, const GeomView& B,
+                                                 const Rigid& TB, const PairTolerance& tol) {
+    PairResult res;
+    PairFrames f;
     bool contained = false;
-    if (probe_deep(A, B, R_ab, t_ab, tol, &contained, res) || probe_deep(B, A, R_ba, t_ba, tol, &contained, res))
-        return res;
+    pair_prelude(A, TA, B, TB, tol, &f, &contained, res);
+    return res;
+}
+
+// A at pose TA, B at pose TB (part-local -> world).
+CADMATE_HD PairResult test_pair(const GeomView& A, const Rigid& TA, const GeomView& B, const Rigid& TB,
+                                const PairTolerance& tol) {
+    PairResult res;
+    const double margin = tol.eps - tol.delta;  // how far surfaces may move into each other and stay clear
+    PairFrames f;
+    bool contained = false;
+    if (pair_prelude(A, TA, B, TB, tol, &f, &contained, res)) return res;
+    const M3& R_ab = f.R_ab;
+    const M3& R_ba = f.R_ba;
+    const V3& t_ab = f.t_ab;
+    const V3& t_ba = f.t_ba;
 
     // P, both directions (one scratch object alive at a time: they are a few KB each).
     bool contact = contained;

@@ -1,0 +1,465 @@
+// Chunk certificates (see chunk_certificate.hpp for the claim and the proof).
+#include "sweep/chunk_certificate.hpp"
+
+#include <cmath>
+#include <memory>
+
+#include "sweep/hd/hd_queries.hpp"
+
+namespace cadmate {
+namespace {
+
+using namespace hd;
+
+constexpr double kTau = 1e-9;         // rounding margin of the separating axes (hd::kSeparationTau)
+constexpr uint32_t kMaxNear = 1024;    // triangles of the other part near one leaf, else no certificate
+constexpr uint32_t kMaxTouched = 16;  // touched triangles whose normals give the way out
+constexpr uint32_t kMaxLeaf = 8;      // triangles of one BVH leaf (the builder makes <= 4)
+
+// A triangle over the chunk: its vertices at s0 (q[0..2]) and at s1 (q[3..5]), in the fixed
+// part's frame. At any s in between it lies in their hull grown by the chord bound.
+struct SweptTri {
+    V3 q[6];
+    V3 lo, hi;  // box of the six
+};
+
+SweptTri swept(const GeomView& g, uint32_t t, const ChunkMotion& m) {
+    SweptTri s;
+    for (int k = 0; k < 3; ++k) {
+        const V3 p = vert(g, t, k);
+        s.q[k] = m.R0 * p + m.t0;
+        s.q[3 + k] = m.R1 * p + m.t1;
+    }
+    s.lo = s.hi = s.q[0];
+    for (int k = 1; k < 6; ++k) s.lo = vmin(s.lo, s.q[k]), s.hi = vmax(s.hi, s.q[k]);
+    return s;
+}
+
+bool boxes_apart(V3 alo, V3 ahi, V3 blo, V3 bhi, double grow) {
+    for (int k = 0; k < 3; ++k)
+        if (alo[k] > bhi[k] + grow || blo[k] > ahi[k] + grow) return true;
+    return false;
+}
+
+// `axis` separates triangle p from hull(q) grown by r, with tau to spare.
+bool apart_on(V3 axis, const V3 p[3], const V3 q[6], double r) {
+    const double len2 = norm2(axis);
+    if (!(len2 > 1e-30)) return false;
+    const double p0 = dot(p[0], axis), p1 = dot(p[1], axis), p2 = dot(p[2], axis);
+    const double pmin = dmin3(p0, p1, p2), pmax = dmax3(p0, p1, p2);
+    double qmin = dot(q[0], axis), qmax = qmin;
+    for (int k = 1; k < 6; ++k) {
+        const double x = dot(q[k], axis);
+        qmin = dmin(qmin, x);
+        qmax = dmax(qmax, x);
+    }
+    const double margin = (r + kTau) * sqrt(len2);
+    return pmax + margin < qmin || qmax + margin < pmin;
+}
+
+// Separating-axis proof that the static triangle p misses the swept triangle s grown by r.
+// Any axis is a proof; these are the ones that decide flush and sliding contacts: both
+// normals, both in-plane edge normals, the swept prism's side faces (edge x travel), and the
+// edge-edge and edge-travel cross products. false: no proof found (not necessarily touching).
+bool static_misses_swept(const V3 p[3], const SweptTri& s, double r, uint64_t* tests) {
+    ++*tests;
+    V3 plo = vmin(vmin(p[0], p[1]), p[2]), phi = vmax(vmax(p[0], p[1]), p[2]);
+    if (boxes_apart(plo, phi, s.lo, s.hi, r + kTau)) return true;
+    const V3* q = s.q;
+    const V3 ep[3] = {p[1] - p[0], p[2] - p[1], p[0] - p[2]};
+    const V3 eq[3] = {q[1] - q[0], q[2] - q[1], q[0] - q[2]};
+    const V3 np = cross(ep[0], -ep[2]), nq = cross(eq[0], -eq[2]);
+    const V3 w = ((q[3] + q[4] + q[5]) - (q[0] + q[1] + q[2])) / 3.0;  // the triangle's travel
+    if (apart_on(np, p, q, r) || apart_on(nq, p, q, r)) return true;
+    if (apart_on(cross(q[4] - q[3], q[5] - q[3]), p, q, r)) return true;
+    for (int i = 0; i < 3; ++i)
+        if (apart_on(cross(np, ep[i]), p, q, r) || apart_on(cross(eq[i], w), p, q, r) ||
+            apart_on(cross(nq, eq[i]), p, q, r))
+            return true;
+    for (int i = 0; i < 3; ++i) {
+        if (apart_on(cross(ep[i], w), p, q, r)) return true;
+        for (int j = 0; j < 3; ++j)
+            if (apart_on(cross(ep[i], eq[j]), p, q, r)) return true;
+    }
+    return false;
+}
+
+// Bit masks of the leaf's triangles that share vertices with each other, one per connected
+// group: a moved group that misses the other surface is connected, so one point decides it.
+int connected_groups(const GeomView& g, const uint32_t* tris, uint32_t count, uint32_t* groups) {
+    uint32_t left = (1u << count) - 1;
+    int n = 0;
+    while (left) {
+        uint32_t group = left & (~left + 1);  // lowest remaining triangle
+        for (bool grew = true; grew;) {
+            grew = false;
+            for (uint32_t i = 0; i < count; ++i) {
+                if (!(left >> i & 1) || (group >> i & 1)) continue;
+                for (uint32_t j = 0; j < count && !(group >> i & 1); ++j) {
+                    if (!(group >> j & 1)) continue;
+                    for (int a = 0; a < 3; ++a)
+                        for (int b = 0; b < 3; ++b)
+                            if (g.tri[tris[i]].i[a] == g.tri[tris[j]].i[b]) group |= 1u << i;
+                }
+                grew = grew || (group >> i & 1);
+            }
+        }
+        groups[n++] = group;
+        left &= ~group;
+    }
+    return n;
+}
+
+// Unit direction of a summed normal, when every summed normal leans along it.
+bool common_way_out(const V3* normals, uint32_t count, V3* dir) {
+    V3 n{0, 0, 0};
+    for (uint32_t i = 0; i < count; ++i) n += normals[i];
+    if (!(norm(n) > 1e-9)) return false;
+    n = normalized(n);
+    for (uint32_t i = 0; i < count; ++i)
+        if (dot(normals[i], n) <= 0.05) return false;
+    *dir = n;
+    return true;
+}
+
+// Tries the ways out of a contact that the touched triangles' normals suggest: their
+// common direction when they all lean along it, else distinct normals one at a time, those
+// that stay least opposed to every other touched normal first (a peg's side passing through
+// a plate touches the hole's wall and both faces of the plate: the wall's normal, square to
+// both, is the way out; a block flush on a face touches it with its bottom and the lower
+// edges of its sides: the bottom's normal). `clear(dir)`: the shift along dir is a proof.
+template <class Clear>
+bool any_way_out(const V3* normals, uint32_t count, Clear&& clear) {
+    V3 dir;
+    if (common_way_out(normals, count, &dir)) return clear(dir);
+    V3 distinct[kMaxTouched];
+    double score[kMaxTouched];
+    uint32_t n = 0;
+    for (uint32_t i = 0; i < count; ++i) {
+        bool seen = false;
+        for (uint32_t j = 0; j < n && !seen; ++j) seen = dot(distinct[j], normals[i]) > 0.999;
+        if (seen) continue;
+        double worst = 1;
+        for (uint32_t j = 0; j < count; ++j) worst = dmin(worst, dot(normals[i], normals[j]));
+        distinct[n] = normals[i];
+        score[n++] = worst;
+    }
+    constexpr int kMaxTries = 3;
+    for (int t = 0; t < kMaxTries; ++t) {
+        uint32_t best = UINT32_MAX;
+        for (uint32_t j = 0; j < n; ++j)
+            if (score[j] > -2 && (best == UINT32_MAX || score[j] > score[best])) best = j;
+        if (best == UINT32_MAX || score[best] <= -0.999) return false;  // every way out is blocked head-on
+        score[best] = -3;
+        if (clear(distinct[best])) return true;
+    }
+    return false;
+}
+
+// The moving part's surface over the chunk against the fixed part Y (Y's frame throughout).
+class MovingInFixed {
+public:
+    MovingInFixed(const GeomView& X, const GeomView& Y, const ChunkMotion& m, double shift, ChunkWork& w)
+        : X_(X), Y_(Y), m_(m), shift_(shift), w_(w) {}
+
+    bool run() {
+        uint32_t stack[kBvhStack];
+        int sp = 0;
+        stack[sp++] = 0;
+        while (sp > 0) {
+            const BvhNode& n = X_.nodes[stack[--sp]];
+            ++w_.nodes;
+            const V3 lo{n.lo[0], n.lo[1], n.lo[2]}, hi{n.hi[0], n.hi[1], n.hi[2]};
+            const V3 c = 0.5 * (lo + hi);
+            const V3 c0 = m_.R0 * c + m_.t0, c1 = m_.R1 * c + m_.t1;
+            // Every surface point of the node, at every s, lies within rho + mu of the segment
+            // c0-c1 (rigid motion keeps it within rho of the centre at both ends).
+            const V3 mid = 0.5 * (c0 + c1);
+            const double reach = 0.5 * norm(c1 - c0) + 0.5 * norm(hi - lo) + m_.mu;
+            const Hit hit = closest_point(Y_, mid);
+            if (hit.dist > reach) {
+                if (inside_given_closest(Y_, mid, hit)) return false;  // wholly inside Y: no proof
+                continue;                                              // wholly outside at every s
+            }
+            if (n.leaf()) {
+                if (!leaf(n, hit.tri)) return false;
+                continue;
+            }
+            if (sp + 2 > kBvhStack) return false;
+            stack[sp++] = n.first;
+            stack[sp++] = n.first + 1;
+        }
+        return true;
+    }
+
+private:
+    bool leaf(const BvhNode& n, uint32_t hint) {
+        ++w_.leaves;
+        if (n.count > kMaxLeaf) return false;
+        const uint32_t* tris = X_.prims + n.first;
+        SweptTri st[kMaxLeaf];
+        V3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+        for (uint32_t i = 0; i < n.count; ++i) {
+            st[i] = swept(X_, tris[i], m_);
+            lo = vmin(lo, st[i].lo);
+            hi = vmax(hi, st[i].hi);
+        }
+        // Y's triangles that a leaf moved by up to shift, over the chunk, could meet.
+        const double grow = shift_ + m_.mu + kTau;
+        near_count_ = 0;
+        const bool listed = visit_bvh(
+            Y_, [&](uint32_t, const BvhNode& b) { return !boxes_apart(lo, hi, v3(b.lo[0], b.lo[1], b.lo[2]), v3(b.hi[0], b.hi[1], b.hi[2]), grow); },
+            [&](uint32_t t) {
+                // Kept only when the leaf's swept hull grown by the largest shift may meet it.
+                const V3 p[3] = {vert(Y_, t, 0), vert(Y_, t, 1), vert(Y_, t, 2)};
+                bool may_meet = false;
+                for (uint32_t i = 0; i < n.count && !may_meet; ++i)
+                    may_meet = !static_misses_swept(p, st[i], shift_ + m_.mu, &w_.axis_tests);
+                if (!may_meet) return true;
+                if (near_count_ >= kMaxNear) return false;
+                near_[near_count_++] = t;
+                return true;
+            });
+        if (!listed) return false;
+        uint32_t groups[kMaxLeaf];
+        const int ng = connected_groups(X_, tris, n.count, groups);
+        for (int gi = 0; gi < ng; ++gi)
+            if (!group_clear(st, n.count, groups[gi], hint)) return false;
+        return true;
+    }
+
+    // The triangles of one connected group, moved by a common v, miss Y's surface all chunk
+    // long and are outside Y.
+    bool group_clear(const SweptTri* st, uint32_t count, uint32_t group, uint32_t hint) {
+        if (hint != UINT32_MAX && !is_zero(Y_.normal[hint]) && moved_clear(st, count, group, shift_ * Y_.normal[hint], hint))
+            return true;
+        // The Y triangles the group touches unmoved give the way out (none: v = 0 will do).
+        V3 normals[kMaxTouched];
+        uint32_t touched = 0;
+        for (uint32_t k = 0; k < near_count_; ++k) {
+            const uint32_t t = near_[k];
+            const V3 p[3] = {vert(Y_, t, 0), vert(Y_, t, 1), vert(Y_, t, 2)};
+            bool hits = false;
+            for (uint32_t i = 0; i < count && !hits; ++i)
+                if (group >> i & 1) hits = !static_misses_swept(p, st[i], m_.mu, &w_.axis_tests);
+            if (!hits) continue;
+            if (touched >= kMaxTouched || is_zero(Y_.normal[t])) return false;
+            normals[touched++] = Y_.normal[t];
+        }
+        if (touched == 0) return outside(st, count, group, V3{0, 0, 0}, hint);
+        return any_way_out(normals, touched, [&](V3 dir) { return moved_clear(st, count, group, shift_ * dir, hint); });
+    }
+
+    bool moved_clear(const SweptTri* st, uint32_t count, uint32_t group, V3 v, uint32_t hint) {
+        // Moving the group by v is moving Y's triangles by -v relative to it.
+        for (uint32_t k = 0; k < near_count_; ++k) {
+            const uint32_t t = near_[k];
+            const V3 p[3] = {vert(Y_, t, 0) - v, vert(Y_, t, 1) - v, vert(Y_, t, 2) - v};
+            for (uint32_t i = 0; i < count; ++i)
+                if ((group >> i & 1) && !static_misses_swept(p, st[i], m_.mu, &w_.axis_tests)) return false;
+        }
+        return outside(st, count, group, v, hint);
+    }
+
+    // One point of the moved group at s0 decides its side: the vertex nearest the hint
+    // triangle, with the closest-point query capped there (as the pair test's shifted_inside).
+    bool outside(const SweptTri* st, uint32_t count, uint32_t group, V3 v, uint32_t hint) const {
+        V3 x{0, 0, 0};
+        double cap = 1e300;
+        bool any = false;
+        for (uint32_t i = 0; i < count; ++i) {
+            if (!(group >> i & 1)) continue;
+            for (int k = 0; k < 3; ++k) {
+                const V3 p = st[i].q[k] + v;
+                const double d = hint == UINT32_MAX
+                                     ? 0.0
+                                     : point_triangle_distance(p, vert(Y_, hint, 0), vert(Y_, hint, 1), vert(Y_, hint, 2));
+                if (!any || d < cap) cap = d, x = p, any = true;
+            }
+        }
+        if (!Y_.closed || hint == UINT32_MAX) return !inside(Y_, x);
+        Hit hit = closest_point(Y_, x, cap * (1.0 + 1e-9) + 1e-300);
+        if (hit.tri == UINT32_MAX) hit = closest_point(Y_, x);
+        return !inside_given_closest(Y_, x, hit);
+    }
+
+    const GeomView& X_;
+    const GeomView& Y_;
+    const ChunkMotion& m_;
+    double shift_;
+    ChunkWork& w_;
+    uint32_t near_[kMaxNear];
+    uint32_t near_count_ = 0;
+};
+
+// The fixed part's surface against the moving part over the chunk (Y's frame throughout:
+// Y's patches stay put, X's triangles are swept).
+class FixedInMoving {
+public:
+    FixedInMoving(const GeomView& X, const GeomView& Y, const ChunkMotion& m, double shift, ChunkWork& w)
+        : X_(X), Y_(Y), m_(m), shift_(shift), w_(w), R0t_(transpose(m.R0)) {}
+
+    bool run() {
+        uint32_t stack[kBvhStack];
+        int sp = 0;
+        stack[sp++] = 0;
+        while (sp > 0) {
+            const BvhNode& n = Y_.nodes[stack[--sp]];
+            ++w_.nodes;
+            const V3 lo{n.lo[0], n.lo[1], n.lo[2]}, hi{n.hi[0], n.hi[1], n.hi[2]};
+            const V3 c = 0.5 * (lo + hi);
+            const V3 cx = to_moving(c);
+            // X's surface moves at most `travel` from its place at s0, so a ball farther than
+            // rho + travel from it at s0 never meets it in the chunk and keeps its side.
+            const Hit hit = closest_point(X_, cx);
+            if (hit.dist > 0.5 * norm(hi - lo) + m_.travel) {
+                if (inside_given_closest(X_, cx, hit)) return false;
+                continue;
+            }
+            if (n.leaf()) {
+                if (!leaf(n, hit.tri)) return false;
+                continue;
+            }
+            if (sp + 2 > kBvhStack) return false;
+            stack[sp++] = n.first;
+            stack[sp++] = n.first + 1;
+        }
+        return true;
+    }
+
+private:
+    V3 to_moving(V3 y) const { return R0t_ * (y - m_.t0); }  // Y's frame -> X-local at s0
+
+    bool leaf(const BvhNode& n, uint32_t hint) {
+        ++w_.leaves;
+        if (n.count > kMaxLeaf) return false;
+        const uint32_t* tris = Y_.prims + n.first;
+        V3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+        for (uint32_t i = 0; i < n.count; ++i)
+            for (int k = 0; k < 3; ++k) lo = vmin(lo, vert(Y_, tris[i], k)), hi = vmax(hi, vert(Y_, tris[i], k));
+        // X's triangles whose swept hulls could meet the leaf moved by up to shift.
+        const double grow = shift_ + kTau;
+        near_count_ = 0;
+        const bool listed = visit_bvh(
+            X_,
+            [&](uint32_t, const BvhNode& b) {
+                const V3 blo{b.lo[0], b.lo[1], b.lo[2]}, bhi{b.hi[0], b.hi[1], b.hi[2]};
+                const V3 c = 0.5 * (blo + bhi);
+                const V3 c0 = m_.R0 * c + m_.t0, c1 = m_.R1 * c + m_.t1;
+                const V3 mid = 0.5 * (c0 + c1);
+                const double reach = 0.5 * norm(c1 - c0) + 0.5 * norm(bhi - blo) + m_.mu;
+                return !boxes_apart(lo, hi, mid, mid, reach + grow);
+            },
+            [&](uint32_t t) {
+                const SweptTri s = swept(X_, t, m_);
+                if (boxes_apart(lo, hi, s.lo, s.hi, m_.mu + grow)) return true;
+                bool may_meet = false;
+                for (uint32_t i = 0; i < n.count && !may_meet; ++i) {
+                    const V3 p[3] = {vert(Y_, tris[i], 0), vert(Y_, tris[i], 1), vert(Y_, tris[i], 2)};
+                    may_meet = !static_misses_swept(p, s, shift_ + m_.mu, &w_.axis_tests);
+                }
+                if (!may_meet) return true;
+                if (near_count_ >= kMaxNear) return false;
+                near_tri_[near_count_] = t;
+                near_[near_count_++] = s;
+                return true;
+            });
+        if (!listed) return false;
+        uint32_t groups[kMaxLeaf];
+        const int ng = connected_groups(Y_, tris, n.count, groups);
+        for (int gi = 0; gi < ng; ++gi)
+            if (!group_clear(tris, n.count, groups[gi], hint)) return false;
+        return true;
+    }
+
+    bool group_clear(const uint32_t* tris, uint32_t count, uint32_t group, uint32_t hint) {
+        // Away from X: along X's outward normal there (mapped into Y's frame at s0).
+        if (hint != UINT32_MAX && !is_zero(X_.normal[hint]) &&
+            moved_clear(tris, count, group, shift_ * (m_.R0 * X_.normal[hint])))
+            return true;
+        V3 normals[kMaxTouched];
+        uint32_t touched = 0;
+        for (uint32_t k = 0; k < near_count_; ++k) {
+            bool hits = false;
+            for (uint32_t i = 0; i < count && !hits; ++i) {
+                if (!(group >> i & 1)) continue;
+                const V3 p[3] = {vert(Y_, tris[i], 0), vert(Y_, tris[i], 1), vert(Y_, tris[i], 2)};
+                hits = !static_misses_swept(p, near_[k], m_.mu, &w_.axis_tests);
+            }
+            if (!hits) continue;
+            if (touched >= kMaxTouched || is_zero(X_.normal[near_tri_[k]])) return false;
+            normals[touched++] = m_.R0 * X_.normal[near_tri_[k]];
+        }
+        if (touched == 0) return outside(tris, count, group, V3{0, 0, 0});
+        return any_way_out(normals, touched, [&](V3 dir) { return moved_clear(tris, count, group, shift_ * dir); });
+    }
+
+    bool moved_clear(const uint32_t* tris, uint32_t count, uint32_t group, V3 v) {
+        for (uint32_t i = 0; i < count; ++i) {
+            if (!(group >> i & 1)) continue;
+            const V3 p[3] = {vert(Y_, tris[i], 0) + v, vert(Y_, tris[i], 1) + v, vert(Y_, tris[i], 2) + v};
+            for (uint32_t k = 0; k < near_count_; ++k)
+                if (!static_misses_swept(p, near_[k], m_.mu, &w_.axis_tests)) return false;
+        }
+        return outside(tris, count, group, v);
+    }
+
+    // The moved group never meets X's surface in the chunk, so its side is the same for every
+    // s and every point: one point at s0 decides.
+    bool outside(const uint32_t* tris, uint32_t count, uint32_t group, V3 v) const {
+        for (uint32_t i = 0; i < count; ++i)
+            if (group >> i & 1) return !inside(X_, to_moving(vert(Y_, tris[i], 0) + v));
+        return true;
+    }
+
+    const GeomView& X_;
+    const GeomView& Y_;
+    const ChunkMotion& m_;
+    double shift_;
+    ChunkWork& w_;
+    M3 R0t_;
+    SweptTri near_[kMaxNear];
+    uint32_t near_tri_[kMaxNear];
+    uint32_t near_count_ = 0;
+};
+
+}  // namespace
+
+ChunkMotion chunk_motion(const hd::Rigid& TY, const double start[6], const double action[6], double s0, double s1,
+                         double radius) {
+    double p0[6], p1[6];
+    hd::lerp_pose(start, action, s0, p0);
+    hd::lerp_pose(start, action, s1, p1);
+    const hd::Rigid T0 = hd::pose_rigid(p0), T1 = hd::pose_rigid(p1);
+    const hd::M3 RYt = hd::transpose(TY.R);
+    ChunkMotion m;
+    m.R0 = RYt * T0.R;
+    m.t0 = RYt * (T0.t - TY.t);
+    m.R1 = RYt * T1.R;
+    m.t1 = RYt * (T1.t - TY.t);
+    const double w = std::fabs(action[3]) + std::fabs(action[4]) + std::fabs(action[5]);
+    const double ds = s1 - s0;
+    // 1e-9 absolute: the poses are rounded doubles (coordinates O(1-100), errors ~1e-14).
+    m.mu = w * w * radius * ds * ds / 8.0 + 1e-9;
+    m.travel = hd::action_displacement_bound(action, radius) * ds + 1e-9;
+    return m;
+}
+
+bool surfaces_shallow_over_chunk(const hd::GeomView& X, const hd::GeomView& Y, const ChunkMotion& m, double eps,
+                                 ChunkWork* work) {
+    // Constant sides off the surface need integer winding numbers: watertight parts only.
+    if (!X.watertight || !Y.watertight || X.num_tri == 0 || Y.num_tri == 0) return false;
+    ChunkWork w;
+    const double shift = kChunkShift * eps;
+    // The scratch lists are large: on the heap, one direction at a time.
+    bool ok = std::make_unique<MovingInFixed>(X, Y, m, shift, w)->run() &&
+              std::make_unique<FixedInMoving>(X, Y, m, shift, w)->run();
+    if (work) {
+        work->nodes += w.nodes;
+        work->leaves += w.leaves;
+        work->axis_tests += w.axis_tests;
+    }
+    return ok;
+}
+
+}  // namespace cadmate
