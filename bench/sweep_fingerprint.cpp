@@ -49,7 +49,9 @@ int main(int argc, char** argv) {
                 SweepStats stats;
                 const auto t0 = std::chrono::steady_clock::now();
                 const TurnCollision tc = sweep_move(a, *geometry, *move, opt, &stats);
-                seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+                const double move_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+                seconds += move_s;
+                std::fprintf(stderr, "assembly %zu move %zu %s: %.3f s\n", i, m, move == &noisy ? "noisy" : "gt", move_s);
                 uint64_t depth_bits = 0;
                 if (tc.contact) std::memcpy(&depth_bits, &tc.contact->depth, sizeof depth_bits);
                 std::printf("assembly %zu move %zu collided %d action %zu s %.17g with %s depth_bits %016" PRIx64

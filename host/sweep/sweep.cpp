@@ -11,6 +11,8 @@ namespace cadmate {
 namespace {
 // Chunk lengths in checked poses: doubled after each proof, halved after each failure.
 constexpr size_t kFirstChunk = 8, kMinChunk = 2, kMaxChunk = 1024;
+// A pair is worth a chunk try when its last clearance skips fewer poses than this.
+constexpr double kChunkBelowSteps = 4.0;
 }  // namespace
 
 double action_displacement_bound(const Action& a, double radius) {
@@ -111,7 +113,7 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
                 r = hd::test_pair(moving_view, T, o.geom, o.T, tol);
                 ++local.pair_tests;
                 local.patches += r.patches;
-                o.contact = !r.collide && !(r.clearance > 0);
+                o.contact = !r.collide && r.clearance < kChunkBelowSteps * tol.step;
             }
             if (r.collide) {
                 out.collided = true;
