@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <memory>
+#include <vector>
 
 #include "sweep/hd/hd_queries.hpp"
 
@@ -176,8 +177,11 @@ public:
             // c0-c1 (rigid motion keeps it within rho of the centre at both ends).
             const V3 mid = 0.5 * (c0 + c1);
             const double reach = 0.5 * norm(c1 - c0) + 0.5 * norm(hi - lo) + m_.mu;
-            const Hit hit = closest_point(Y_, mid);
-            if (hit.dist > reach) {
+            // Capped first: a node that Y's surface comes within reach of is opened whatever
+            // the exact distance; only a farther one needs the true closest point for its side.
+            Hit hit = closest_point(Y_, mid, reach);
+            if (hit.tri == UINT32_MAX) {
+                hit = closest_point(Y_, mid);
                 if (inside_given_closest(Y_, mid, hit)) return false;  // wholly inside Y: no proof
                 continue;                                              // wholly outside at every s
             }
@@ -297,7 +301,8 @@ private:
 class FixedInMoving {
 public:
     FixedInMoving(const GeomView& X, const GeomView& Y, const ChunkMotion& m, double shift, ChunkWork& w)
-        : X_(X), Y_(Y), m_(m), shift_(shift), w_(w), R0t_(transpose(m.R0)) {}
+        : X_(X), Y_(Y), m_(m), shift_(shift), w_(w), R0t_(transpose(m.R0)), node_(X.num_nodes),
+          node_done_(X.num_nodes, 0), tri_(X.num_tri), tri_done_(X.num_tri, 0) {}
 
     bool run() {
         uint32_t stack[kBvhStack];
@@ -311,8 +316,10 @@ public:
             const V3 cx = to_moving(c);
             // X's surface moves at most `travel` from its place at s0, so a ball farther than
             // rho + travel from it at s0 never meets it in the chunk and keeps its side.
-            const Hit hit = closest_point(X_, cx);
-            if (hit.dist > 0.5 * norm(hi - lo) + m_.travel) {
+            const double reach = 0.5 * norm(hi - lo) + m_.travel;
+            Hit hit = closest_point(X_, cx, reach);
+            if (hit.tri == UINT32_MAX) {
+                hit = closest_point(X_, cx);
                 if (inside_given_closest(X_, cx, hit)) return false;
                 continue;
             }
@@ -330,6 +337,31 @@ public:
 private:
     V3 to_moving(V3 y) const { return R0t_ * (y - m_.t0); }  // Y's frame -> X-local at s0
 
+    // X's nodes and triangles over the chunk, each computed once (every leaf of Y near X
+    // walks X's BVH again).
+    struct SweptBall {
+        V3 mid;
+        double reach;  // every surface point under the node, at every s, is within it of mid
+    };
+    const SweptBall& swept_node(uint32_t ni) {
+        if (!node_done_[ni]) {
+            const BvhNode& b = X_.nodes[ni];
+            const V3 blo{b.lo[0], b.lo[1], b.lo[2]}, bhi{b.hi[0], b.hi[1], b.hi[2]};
+            const V3 c = 0.5 * (blo + bhi);
+            const V3 c0 = m_.R0 * c + m_.t0, c1 = m_.R1 * c + m_.t1;
+            node_[ni] = SweptBall{0.5 * (c0 + c1), 0.5 * norm(c1 - c0) + 0.5 * norm(bhi - blo) + m_.mu};
+            node_done_[ni] = 1;
+        }
+        return node_[ni];
+    }
+    const SweptTri& swept_tri(uint32_t t) {
+        if (!tri_done_[t]) {
+            tri_[t] = swept(X_, t, m_);
+            tri_done_[t] = 1;
+        }
+        return tri_[t];
+    }
+
     bool leaf(const BvhNode& n, uint32_t hint) {
         ++w_.leaves;
         if (n.count > kMaxLeaf) return false;
@@ -342,16 +374,12 @@ private:
         near_count_ = 0;
         const bool listed = visit_bvh(
             X_,
-            [&](uint32_t, const BvhNode& b) {
-                const V3 blo{b.lo[0], b.lo[1], b.lo[2]}, bhi{b.hi[0], b.hi[1], b.hi[2]};
-                const V3 c = 0.5 * (blo + bhi);
-                const V3 c0 = m_.R0 * c + m_.t0, c1 = m_.R1 * c + m_.t1;
-                const V3 mid = 0.5 * (c0 + c1);
-                const double reach = 0.5 * norm(c1 - c0) + 0.5 * norm(bhi - blo) + m_.mu;
-                return !boxes_apart(lo, hi, mid, mid, reach + grow);
+            [&](uint32_t ni, const BvhNode&) {
+                const SweptBall& b = swept_node(ni);
+                return !boxes_apart(lo, hi, b.mid, b.mid, b.reach + grow);
             },
             [&](uint32_t t) {
-                const SweptTri s = swept(X_, t, m_);
+                const SweptTri& s = swept_tri(t);
                 if (boxes_apart(lo, hi, s.lo, s.hi, m_.mu + grow)) return true;
                 bool may_meet = false;
                 for (uint32_t i = 0; i < n.count && !may_meet; ++i) {
@@ -418,6 +446,10 @@ private:
     double shift_;
     ChunkWork& w_;
     M3 R0t_;
+    std::vector<SweptBall> node_;
+    std::vector<uint8_t> node_done_;
+    std::vector<SweptTri> tri_;
+    std::vector<uint8_t> tri_done_;
     SweptTri near_[kMaxNear];
     uint32_t near_tri_[kMaxNear];
     uint32_t near_count_ = 0;
