@@ -67,8 +67,13 @@ void run(const Dataset& d, size_t per_assembly, uint64_t seed, Counts& c, const 
             c.collided_default += y.collided;
             if (!same(x, y)) {
                 ++c.mismatches;
-                std::fprintf(stderr, "mismatch: %s %s rollout %zu part %s\n", source, a.id.c_str(), i % per_assembly,
-                             a.parts[mv.part].id.c_str());
+                auto show = [](const TurnCollision& t) {
+                    return t.contact ? "action " + std::to_string(t.contact->action) + " s " + std::to_string(t.contact->s) +
+                                           " with " + t.contact->with + " depth " + std::to_string(t.contact->depth)
+                                     : std::string("clear");
+                };
+                std::fprintf(stderr, "mismatch: %s %s rollout %zu part %s: dense %s, default %s\n", source, a.id.c_str(),
+                             i % per_assembly, a.parts[mv.part].id.c_str(), show(x).c_str(), show(y).c_str());
             }
         }
     });

@@ -339,3 +339,31 @@ TEST(PairTest, RandomPairsNearContactAgreeWithReference) {
     EXPECT_GE(clear_overlapping, kPairs / 20);
     EXPECT_EQ(disagreements, 0);
 }
+
+// A fold: a tetrahedron of height 1e-6 over a unit triangle is watertight, but at each base
+// vertex the base's -z and the sides' nearly +z cancel, so the pseudo-normals there are
+// numerically arbitrary. Such vertices and fin edges must go to the winding number (they
+// made points 0.87 outside a real AutoMate part read as inside), and inside-ness must then
+// agree with the brute-force winding number everywhere around the fold.
+TEST(PairTest, FoldedFeaturesAreDecidedByTheWindingNumber) {
+    Mesh m;
+    m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.3f, 0.3f, 1e-6f}};
+    m.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
+    const auto g = build_part_geometry(m);
+    ASSERT_TRUE(g->watertight);
+    for (int i = 0; i < 3; ++i) EXPECT_FALSE(g->vertex_reliable[i]) << "base vertex " << i;
+    for (size_t t = 0; t < g->tri.size(); ++t)
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t a = g->tri[t][k], b = g->tri[t][(k + 1) % 3];
+            if (a != 3 && b != 3) EXPECT_FALSE(g->edge_reliable[3 * t + k]) << "base edge " << a << "-" << b;
+        }
+    const hd::GeomView v = view(*g);
+    const ref::PlacedMesh placed = ref::place(m, kOrigin);
+    Rng rng(5);
+    int disagreements = 0;
+    for (int i = 0; i < 3000; ++i) {
+        const Vec3 x(rng.uniform(-1, 2), rng.uniform(-1, 2), rng.uniform(-1, 1));
+        disagreements += hd::inside(v, hd::V3{x.x(), x.y(), x.z()}) != ref::inside(placed, x);
+    }
+    EXPECT_EQ(disagreements, 0);
+}

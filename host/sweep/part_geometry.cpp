@@ -210,6 +210,7 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
         g->closed = g->watertight;  // until the self-check below says otherwise
         // Pseudo-normals: angle-weighted at vertices, the two faces' sum along edges.
         g->vertex_normal.assign(g->v.size(), Vec3::Zero());
+        std::vector<double> angle_sum(g->v.size(), 0.0);
         g->edge_normal.assign(3 * g->tri.size(), Vec3::Zero());
         std::unordered_map<uint64_t, Vec3> edge_sum;
         for (size_t t = 0; t < g->tri.size(); ++t) {
@@ -220,6 +221,7 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
                 const double den = e1.norm() * e2.norm();
                 const double angle = den > 0 ? std::acos(std::clamp(e1.dot(e2) / den, -1.0, 1.0)) : 0.0;
                 g->vertex_normal[tr[k]] += angle * g->normal[t];
+                angle_sum[tr[k]] += angle;
                 const uint32_t a = tr[k], b = tr[(k + 1) % 3];
                 // try_emplace with an explicit zero: Eigen vectors are not zeroed by default.
                 edge_sum.try_emplace((uint64_t(std::min(a, b)) << 32) | std::max(a, b), Vec3::Zero())
@@ -249,11 +251,22 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
                 edge_bad[(uint64_t(std::min(a, b)) << 32) | std::max(a, b)] = 1;
             }
         }
+        // A fold (the surface turning back on itself at zero thickness: a fin edge, a vertex
+        // where faces of opposite normals meet) cancels its pseudo-normal to a numerically
+        // arbitrary direction, which then decides inside-ness wrongly far from the surface
+        // (an AutoMate socket, automate_isaacgymenvs/01036 Part_0, had a vertex whose angle-
+        // weighted normals summed to 1.6e-5 of their weights: points 0.87 outside read as
+        // inside). Such features go to the winding number too.
+        constexpr double kFold = 1e-3;
+        for (size_t i = 0; i < g->v.size(); ++i)
+            if (g->vertex_normal[i].norm() < kFold * angle_sum[i]) g->vertex_reliable[i] = 0;
         g->edge_reliable.assign(3 * g->tri.size(), 1);
         for (size_t t = 0; t < g->tri.size(); ++t)
             for (int k = 0; k < 3; ++k) {
                 const uint32_t a = g->tri[t][k], b = g->tri[t][(k + 1) % 3];
-                if (edge_bad.count((uint64_t(std::min(a, b)) << 32) | std::max(a, b))) g->edge_reliable[3 * t + k] = 0;
+                if (edge_bad.count((uint64_t(std::min(a, b)) << 32) | std::max(a, b)) ||
+                    g->edge_normal[3 * t + k].norm() < kFold * 2.0)
+                    g->edge_reliable[3 * t + k] = 0;
             }
     }
     for (const auto& p : g->v) g->radius = std::max(g->radius, p.norm());
