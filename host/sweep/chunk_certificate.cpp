@@ -85,6 +85,16 @@ bool static_misses_swept(const V3 p[3], const SweptTri& s, double r, uint64_t* t
     return false;
 }
 
+// A cheaper filter for the near lists: the boxes and the two normals only (a triangle these
+// separate by r could not meet the hull moved by up to r; the rest is listed and decided by
+// the whole test).
+bool quickly_apart(const V3 p[3], const SweptTri& s, double r) {
+    V3 plo = vmin(vmin(p[0], p[1]), p[2]), phi = vmax(vmax(p[0], p[1]), p[2]);
+    if (boxes_apart(plo, phi, s.lo, s.hi, r + kTau)) return true;
+    const V3* q = s.q;
+    return apart_on(cross(p[1] - p[0], p[2] - p[0]), p, q, r) || apart_on(cross(q[1] - q[0], q[2] - q[0]), p, q, r);
+}
+
 // Bit masks of the leaf's triangles that share vertices with each other, one per connected
 // group: a moved group that misses the other surface is connected, so one point decides it.
 int connected_groups(const GeomView& g, const uint32_t* tris, uint32_t count, uint32_t* groups) {
@@ -217,8 +227,7 @@ private:
                 // Kept only when the leaf's swept hull grown by the largest shift may meet it.
                 const V3 p[3] = {vert(Y_, t, 0), vert(Y_, t, 1), vert(Y_, t, 2)};
                 bool may_meet = false;
-                for (uint32_t i = 0; i < n.count && !may_meet; ++i)
-                    may_meet = !static_misses_swept(p, st[i], shift_ + m_.mu, &w_.axis_tests);
+                for (uint32_t i = 0; i < n.count && !may_meet; ++i) may_meet = !quickly_apart(p, st[i], shift_ + m_.mu);
                 if (!may_meet) return true;
                 if (near_count_ >= kMaxNear) return false;
                 near_[near_count_++] = t;
@@ -384,7 +393,7 @@ private:
                 bool may_meet = false;
                 for (uint32_t i = 0; i < n.count && !may_meet; ++i) {
                     const V3 p[3] = {vert(Y_, tris[i], 0), vert(Y_, tris[i], 1), vert(Y_, tris[i], 2)};
-                    may_meet = !static_misses_swept(p, s, shift_ + m_.mu, &w_.axis_tests);
+                    may_meet = !quickly_apart(p, s, shift_ + m_.mu);
                 }
                 if (!may_meet) return true;
                 if (near_count_ >= kMaxNear) return false;
