@@ -121,6 +121,47 @@ int connected_groups(const GeomView& g, const uint32_t* tris, uint32_t count, ui
     return n;
 }
 
+// Walks the BVH of `walked`: ball(node, &reach) gives a point in `other`'s frame and a reach
+// that holds the node's surface all chunk long. A node that other's surface stays beyond
+// (capped query first; the true closest point only for the side) is outside at every s, or,
+// wholly inside, no proof; a near leaf must pass leaf(node, the nearest triangle of other).
+template <class Ball, class Leaf>
+bool walk_near(const GeomView& walked, const GeomView& other, ChunkWork& w, Ball&& ball, Leaf&& leaf) {
+    uint32_t stack[kBvhStack];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const BvhNode& n = walked.nodes[stack[--sp]];
+        ++w.nodes;
+        double reach;
+        const V3 x = ball(n, &reach);
+        Hit hit = closest_point(other, x, reach);
+        if (hit.tri == UINT32_MAX) {
+            hit = closest_point(other, x);
+            if (inside_given_closest(other, x, hit)) return false;  // wholly inside: no proof
+            continue;                                                // wholly outside at every s
+        }
+        if (n.leaf()) {
+            if (!leaf(n, hit.tri)) return false;
+            continue;
+        }
+        if (sp + 2 > kBvhStack) return false;
+        stack[sp++] = n.first;
+        stack[sp++] = n.first + 1;
+    }
+    return true;
+}
+
+// clear(group) holds for every connected group of the leaf's triangles.
+template <class Clear>
+bool every_group(const GeomView& g, const uint32_t* tris, uint32_t count, Clear&& clear) {
+    uint32_t groups[kMaxLeaf];
+    const int n = connected_groups(g, tris, count, groups);
+    for (int i = 0; i < n; ++i)
+        if (!clear(groups[i])) return false;
+    return true;
+}
+
 // Unit direction of a summed normal, when every summed normal leans along it.
 bool common_way_out(const V3* normals, uint32_t count, V3* dir) {
     V3 n{0, 0, 0};
@@ -174,36 +215,15 @@ public:
         : X_(X), Y_(Y), m_(m), shift_(shift), w_(w) {}
 
     bool run() {
-        uint32_t stack[kBvhStack];
-        int sp = 0;
-        stack[sp++] = 0;
-        while (sp > 0) {
-            const BvhNode& n = X_.nodes[stack[--sp]];
-            ++w_.nodes;
+        return walk_near(X_, Y_, w_, [&](const BvhNode& n, double* reach) {
             const V3 lo{n.lo[0], n.lo[1], n.lo[2]}, hi{n.hi[0], n.hi[1], n.hi[2]};
             const V3 c = 0.5 * (lo + hi);
             const V3 c0 = m_.R0 * c + m_.t0, c1 = m_.R1 * c + m_.t1;
             // Every surface point of the node, at every s, lies within rho + mu of the segment
             // c0-c1 (rigid motion keeps it within rho of the centre at both ends).
-            const V3 mid = 0.5 * (c0 + c1);
-            const double reach = 0.5 * norm(c1 - c0) + 0.5 * norm(hi - lo) + m_.mu;
-            // Capped first: a node that Y's surface comes within reach of is opened whatever
-            // the exact distance; only a farther one needs the true closest point for its side.
-            Hit hit = closest_point(Y_, mid, reach);
-            if (hit.tri == UINT32_MAX) {
-                hit = closest_point(Y_, mid);
-                if (inside_given_closest(Y_, mid, hit)) return false;  // wholly inside Y: no proof
-                continue;                                              // wholly outside at every s
-            }
-            if (n.leaf()) {
-                if (!leaf(n, hit.tri)) return false;
-                continue;
-            }
-            if (sp + 2 > kBvhStack) return false;
-            stack[sp++] = n.first;
-            stack[sp++] = n.first + 1;
-        }
-        return true;
+            *reach = 0.5 * norm(c1 - c0) + 0.5 * norm(hi - lo) + m_.mu;
+            return 0.5 * (c0 + c1);
+        }, [&](const BvhNode& n, uint32_t hint) { return leaf(n, hint); });
     }
 
 private:
@@ -233,12 +253,7 @@ private:
                 near_[near_count_++] = t;
                 return true;
             });
-        if (!listed) return false;
-        uint32_t groups[kMaxLeaf];
-        const int ng = connected_groups(X_, tris, n.count, groups);
-        for (int gi = 0; gi < ng; ++gi)
-            if (!group_clear(st, n.count, groups[gi], hint)) return false;
-        return true;
+        return listed && every_group(X_, tris, n.count, [&](uint32_t group) { return group_clear(st, n.count, group, hint); });
     }
 
     // The triangles of one connected group, moved by a common v, miss Y's surface all chunk
@@ -314,33 +329,13 @@ public:
           node_done_(X.num_nodes, 0), tri_(X.num_tri), tri_done_(X.num_tri, 0) {}
 
     bool run() {
-        uint32_t stack[kBvhStack];
-        int sp = 0;
-        stack[sp++] = 0;
-        while (sp > 0) {
-            const BvhNode& n = Y_.nodes[stack[--sp]];
-            ++w_.nodes;
+        return walk_near(Y_, X_, w_, [&](const BvhNode& n, double* reach) {
             const V3 lo{n.lo[0], n.lo[1], n.lo[2]}, hi{n.hi[0], n.hi[1], n.hi[2]};
-            const V3 c = 0.5 * (lo + hi);
-            const V3 cx = to_moving(c);
             // X's surface moves at most `travel` from its place at s0, so a ball farther than
             // rho + travel from it at s0 never meets it in the chunk and keeps its side.
-            const double reach = 0.5 * norm(hi - lo) + m_.travel;
-            Hit hit = closest_point(X_, cx, reach);
-            if (hit.tri == UINT32_MAX) {
-                hit = closest_point(X_, cx);
-                if (inside_given_closest(X_, cx, hit)) return false;
-                continue;
-            }
-            if (n.leaf()) {
-                if (!leaf(n, hit.tri)) return false;
-                continue;
-            }
-            if (sp + 2 > kBvhStack) return false;
-            stack[sp++] = n.first;
-            stack[sp++] = n.first + 1;
-        }
-        return true;
+            *reach = 0.5 * norm(hi - lo) + m_.travel;
+            return to_moving(0.5 * (lo + hi));
+        }, [&](const BvhNode& n, uint32_t hint) { return leaf(n, hint); });
     }
 
 private:
@@ -401,12 +396,7 @@ private:
                 near_[near_count_++] = s;
                 return true;
             });
-        if (!listed) return false;
-        uint32_t groups[kMaxLeaf];
-        const int ng = connected_groups(Y_, tris, n.count, groups);
-        for (int gi = 0; gi < ng; ++gi)
-            if (!group_clear(tris, n.count, groups[gi], hint)) return false;
-        return true;
+        return listed && every_group(Y_, tris, n.count, [&](uint32_t group) { return group_clear(tris, n.count, group, hint); });
     }
 
     bool group_clear(const uint32_t* tris, uint32_t count, uint32_t group, uint32_t hint) {
