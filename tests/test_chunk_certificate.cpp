@@ -184,3 +184,61 @@ TEST(ChunkCertificate, DefaultSweepKeepsTheDenseVerdictsOnInsertions) {
     EXPECT_GT(chunked.chunks_proven, 0u);
     EXPECT_GT(chunked.shallow_tests, 100u);
 }
+
+// Near contact without touching: a sleeve sliding down a shaft with a radial gap of 1.5 eps
+// (a clearance that lets conservative advancement skip only a pose or two) and a block gliding
+// 1.2 eps above a face. The default sweep proves these stretches with certificates too, and its
+// results stay the dense sweep's, collisions included (the sleeve pushed sideways into the shaft).
+TEST(ChunkCertificate, NearContactSlidesAreProvenAndKeepTheDenseVerdicts) {
+    struct Case {
+        Mesh fixed, moving;
+        Pose start;
+        std::vector<Action> actions;
+    };
+    const double gap = 1.5 * kEps;
+    const std::vector<Case> cases = {
+        {cylinder(0.2 - gap, 1.0, 32, Polygon::Inscribed), tube(0.35, 0.2, 0.3, 32), {0, 0, 0.45, 0, 0, 0},
+         {{0, 0, -0.8, 0, 0, 0.3}}},
+        {cylinder(0.2 - gap, 1.0, 32, Polygon::Inscribed), tube(0.35, 0.2, 0.3, 32), {0, 0, 0.45, 0, 0, 0},
+         {{0, 0, -0.4, 0, 0, 0}, {3 * kEps, 0, -0.2, 0, 0, 0}}},
+        {box(2, 2, 0.5), box(0.4, 0.4, 0.2), {-0.5, 0, 0.35 + 1.2 * kEps, 0, 0, 0}, {{1.0, 0.4, 0, 0, 0, 0.5}}},
+    };
+    SweepStats chunked;
+    for (size_t i = 0; i < cases.size(); ++i) {
+        const Case& c = cases[i];
+        Assembly a;
+        a.id = "near-contact-" + std::to_string(i);
+        for (int k = 0; k < 2; ++k) {
+            Part p;
+            p.id = "Part_" + std::to_string(k);
+            p.mesh_path = p.id + ".obj";
+            p.mesh = std::make_shared<const Mesh>(k == 0 ? c.fixed : c.moving);
+            p.initial_pose = p.final_pose = k == 0 ? Pose{0, 0, 0, 0, 0, 0} : c.start;
+            a.parts.push_back(p);
+        }
+        a.base = "Part_0";
+        GeometryCache cache;
+        const auto g = cache.get(a);
+        ExecutedMove mv;
+        mv.part = 1;
+        mv.start = c.start;
+        mv.world = {a.parts[0].initial_pose, c.start};
+        mv.placed = {1, 0};
+        mv.actions = c.actions;
+        SweepOptions dense_opt, default_opt;
+        dense_opt.dense = true;
+        SweepStats sk;
+        const TurnCollision dense = sweep_move(a, *g, mv, dense_opt);
+        const TurnCollision skipping = sweep_move(a, *g, mv, default_opt, &sk);
+        ASSERT_EQ(skipping.collided, dense.collided) << "case " << i;
+        EXPECT_EQ(dense.collided, i == 1) << "case " << i;  // only the sideways push collides
+        if (dense.contact) {
+            EXPECT_EQ(skipping.contact->action, dense.contact->action);
+            EXPECT_EQ(skipping.contact->s, dense.contact->s);
+            EXPECT_EQ(skipping.contact->depth, dense.contact->depth);
+        }
+        EXPECT_GT(sk.chunks_proven, 0u) << "case " << i;
+        chunked.add(sk);
+    }
+    EXPECT_GT(chunked.shallow_tests, 50u);
+}
