@@ -5,17 +5,15 @@
 #include <memory>
 #include <vector>
 
-#include "sweep/hd/hd_queries.hpp"
+#include "sweep/hd/hd_pair_test.hpp"  // kSeparationTau, kMaxTouching; hd_queries.hpp
 
 namespace cadmate {
 namespace {
 
 using namespace hd;
 
-constexpr double kTau = 1e-9;         // rounding margin of the separating axes (hd::kSeparationTau)
-constexpr uint32_t kMaxNear = 1024;    // triangles of the other part near one leaf, else no certificate
-constexpr uint32_t kMaxTouched = 16;  // touched triangles whose normals give the way out
-constexpr uint32_t kMaxLeaf = 8;      // triangles of one BVH leaf (the builder makes <= 4)
+constexpr uint32_t kMaxNear = 1024;  // triangles of the other part near one leaf, else no certificate
+constexpr uint32_t kMaxLeaf = 8;     // triangles of one BVH leaf (the builder makes <= 4)
 
 // A triangle over the chunk: its vertices at s0 (q[0..2]) and at s1 (q[3..5]), in the fixed
 // part's frame. At any s in between it lies in their hull grown by the chord bound.
@@ -54,7 +52,7 @@ bool apart_on(V3 axis, const V3 p[3], const V3 q[6], double r) {
         qmin = dmin(qmin, x);
         qmax = dmax(qmax, x);
     }
-    const double margin = (r + kTau) * sqrt(len2);
+    const double margin = (r + kSeparationTau) * sqrt(len2);
     return pmax + margin < qmin || qmax + margin < pmin;
 }
 
@@ -62,10 +60,9 @@ bool apart_on(V3 axis, const V3 p[3], const V3 q[6], double r) {
 // Any axis is a proof; these are the ones that decide flush and sliding contacts: both
 // normals, both in-plane edge normals, the swept prism's side faces (edge x travel), and the
 // edge-edge and edge-travel cross products. false: no proof found (not necessarily touching).
-bool static_misses_swept(const V3 p[3], const SweptTri& s, double r, uint64_t* tests) {
-    ++*tests;
+bool static_misses_swept(const V3 p[3], const SweptTri& s, double r) {
     V3 plo = vmin(vmin(p[0], p[1]), p[2]), phi = vmax(vmax(p[0], p[1]), p[2]);
-    if (boxes_apart(plo, phi, s.lo, s.hi, r + kTau)) return true;
+    if (boxes_apart(plo, phi, s.lo, s.hi, r + kSeparationTau)) return true;
     const V3* q = s.q;
     const V3 ep[3] = {p[1] - p[0], p[2] - p[1], p[0] - p[2]};
     const V3 eq[3] = {q[1] - q[0], q[2] - q[1], q[0] - q[2]};
@@ -90,35 +87,9 @@ bool static_misses_swept(const V3 p[3], const SweptTri& s, double r, uint64_t* t
 // the whole test).
 bool quickly_apart(const V3 p[3], const SweptTri& s, double r) {
     V3 plo = vmin(vmin(p[0], p[1]), p[2]), phi = vmax(vmax(p[0], p[1]), p[2]);
-    if (boxes_apart(plo, phi, s.lo, s.hi, r + kTau)) return true;
+    if (boxes_apart(plo, phi, s.lo, s.hi, r + kSeparationTau)) return true;
     const V3* q = s.q;
     return apart_on(cross(p[1] - p[0], p[2] - p[0]), p, q, r) || apart_on(cross(q[1] - q[0], q[2] - q[0]), p, q, r);
-}
-
-// Bit masks of the leaf's triangles that share vertices with each other, one per connected
-// group: a moved group that misses the other surface is connected, so one point decides it.
-int connected_groups(const GeomView& g, const uint32_t* tris, uint32_t count, uint32_t* groups) {
-    uint32_t left = (1u << count) - 1;
-    int n = 0;
-    while (left) {
-        uint32_t group = left & (~left + 1);  // lowest remaining triangle
-        for (bool grew = true; grew;) {
-            grew = false;
-            for (uint32_t i = 0; i < count; ++i) {
-                if (!(left >> i & 1) || (group >> i & 1)) continue;
-                for (uint32_t j = 0; j < count && !(group >> i & 1); ++j) {
-                    if (!(group >> j & 1)) continue;
-                    for (int a = 0; a < 3; ++a)
-                        for (int b = 0; b < 3; ++b)
-                            if (g.tri[tris[i]].i[a] == g.tri[tris[j]].i[b]) group |= 1u << i;
-                }
-                grew = grew || (group >> i & 1);
-            }
-        }
-        groups[n++] = group;
-        left &= ~group;
-    }
-    return n;
 }
 
 // Walks the BVH of `walked`: ball(node, &reach) gives a point in `other`'s frame and a reach
@@ -126,13 +97,12 @@ int connected_groups(const GeomView& g, const uint32_t* tris, uint32_t count, ui
 // (capped query first; the true closest point only for the side) is outside at every s, or,
 // wholly inside, no proof; a near leaf must pass leaf(node, the nearest triangle of other).
 template <class Ball, class Leaf>
-bool walk_near(const GeomView& walked, const GeomView& other, ChunkWork& w, Ball&& ball, Leaf&& leaf) {
+bool walk_near(const GeomView& walked, const GeomView& other, Ball&& ball, Leaf&& leaf) {
     uint32_t stack[kBvhStack];
     int sp = 0;
     stack[sp++] = 0;
     while (sp > 0) {
         const BvhNode& n = walked.nodes[stack[--sp]];
-        ++w.nodes;
         double reach;
         const V3 x = ball(n, &reach);
         Hit hit = closest_point(other, x, reach);
@@ -162,18 +132,6 @@ bool every_group(const GeomView& g, const uint32_t* tris, uint32_t count, Clear&
     return true;
 }
 
-// Unit direction of a summed normal, when every summed normal leans along it.
-bool common_way_out(const V3* normals, uint32_t count, V3* dir) {
-    V3 n{0, 0, 0};
-    for (uint32_t i = 0; i < count; ++i) n += normals[i];
-    if (!(norm(n) > 1e-9)) return false;
-    n = normalized(n);
-    for (uint32_t i = 0; i < count; ++i)
-        if (dot(normals[i], n) <= 0.05) return false;
-    *dir = n;
-    return true;
-}
-
 // Tries the ways out of a contact that the touched triangles' normals suggest: their
 // common direction when they all lean along it, else distinct normals one at a time, those
 // that stay least opposed to every other touched normal first (a peg's side passing through
@@ -183,9 +141,9 @@ bool common_way_out(const V3* normals, uint32_t count, V3* dir) {
 template <class Clear>
 bool any_way_out(const V3* normals, uint32_t count, Clear&& clear) {
     V3 dir;
-    if (common_way_out(normals, count, &dir)) return clear(dir);
-    V3 distinct[kMaxTouched];
-    double score[kMaxTouched];
+    if (lean_direction(count, [&](uint32_t i) { return normals[i]; }, &dir)) return clear(dir);
+    V3 distinct[kMaxTouching];
+    double score[kMaxTouching];
     uint32_t n = 0;
     for (uint32_t i = 0; i < count; ++i) {
         bool seen = false;
@@ -211,11 +169,11 @@ bool any_way_out(const V3* normals, uint32_t count, Clear&& clear) {
 // The moving part's surface over the chunk against the fixed part Y (Y's frame throughout).
 class MovingInFixed {
 public:
-    MovingInFixed(const GeomView& X, const GeomView& Y, const ChunkMotion& m, double shift, ChunkWork& w)
-        : X_(X), Y_(Y), m_(m), shift_(shift), w_(w) {}
+    MovingInFixed(const GeomView& X, const GeomView& Y, const ChunkMotion& m, double shift)
+        : X_(X), Y_(Y), m_(m), shift_(shift) {}
 
     bool run() {
-        return walk_near(X_, Y_, w_, [&](const BvhNode& n, double* reach) {
+        return walk_near(X_, Y_, [&](const BvhNode& n, double* reach) {
             const V3 lo{n.lo[0], n.lo[1], n.lo[2]}, hi{n.hi[0], n.hi[1], n.hi[2]};
             const V3 c = 0.5 * (lo + hi);
             const V3 c0 = m_.R0 * c + m_.t0, c1 = m_.R1 * c + m_.t1;
@@ -228,7 +186,6 @@ public:
 
 private:
     bool leaf(const BvhNode& n, uint32_t hint) {
-        ++w_.leaves;
         if (n.count > kMaxLeaf) return false;
         const uint32_t* tris = X_.prims + n.first;
         SweptTri st[kMaxLeaf];
@@ -239,7 +196,7 @@ private:
             hi = vmax(hi, st[i].hi);
         }
         // Y's triangles that a leaf moved by up to shift, over the chunk, could meet.
-        const double grow = shift_ + m_.mu + kTau;
+        const double grow = shift_ + m_.mu + kSeparationTau;
         near_count_ = 0;
         const bool listed = visit_bvh(
             Y_, [&](uint32_t, const BvhNode& b) { return !boxes_apart(lo, hi, v3(b.lo[0], b.lo[1], b.lo[2]), v3(b.hi[0], b.hi[1], b.hi[2]), grow); },
@@ -262,16 +219,16 @@ private:
         if (hint != UINT32_MAX && !is_zero(Y_.normal[hint]) && moved_clear(st, count, group, shift_ * Y_.normal[hint], hint))
             return true;
         // The Y triangles the group touches unmoved give the way out (none: v = 0 will do).
-        V3 normals[kMaxTouched];
+        V3 normals[kMaxTouching];
         uint32_t touched = 0;
         for (uint32_t k = 0; k < near_count_; ++k) {
             const uint32_t t = near_[k];
             const V3 p[3] = {vert(Y_, t, 0), vert(Y_, t, 1), vert(Y_, t, 2)};
             bool hits = false;
             for (uint32_t i = 0; i < count && !hits; ++i)
-                if (group >> i & 1) hits = !static_misses_swept(p, st[i], m_.mu, &w_.axis_tests);
+                if (group >> i & 1) hits = !static_misses_swept(p, st[i], m_.mu);
             if (!hits) continue;
-            if (touched >= kMaxTouched || is_zero(Y_.normal[t])) return false;
+            if (touched >= kMaxTouching || is_zero(Y_.normal[t])) return false;
             normals[touched++] = Y_.normal[t];
         }
         if (touched == 0) return outside(st, count, group, V3{0, 0, 0}, hint);
@@ -284,38 +241,25 @@ private:
             const uint32_t t = near_[k];
             const V3 p[3] = {vert(Y_, t, 0) - v, vert(Y_, t, 1) - v, vert(Y_, t, 2) - v};
             for (uint32_t i = 0; i < count; ++i)
-                if ((group >> i & 1) && !static_misses_swept(p, st[i], m_.mu, &w_.axis_tests)) return false;
+                if ((group >> i & 1) && !static_misses_swept(p, st[i], m_.mu)) return false;
         }
         return outside(st, count, group, v, hint);
     }
 
-    // One point of the moved group at s0 decides its side: the vertex nearest the hint
-    // triangle, with the closest-point query capped there (as the pair test's shifted_inside).
+    // One point of the moved group at s0 decides its side (hd::moved_patch_inside).
     bool outside(const SweptTri* st, uint32_t count, uint32_t group, V3 v, uint32_t hint) const {
-        V3 x{0, 0, 0};
-        double cap = 1e300;
-        bool any = false;
-        for (uint32_t i = 0; i < count; ++i) {
-            if (!(group >> i & 1)) continue;
-            for (int k = 0; k < 3; ++k) {
-                const V3 p = st[i].q[k] + v;
-                const double d = hint == UINT32_MAX
-                                     ? 0.0
-                                     : point_triangle_distance(p, vert(Y_, hint, 0), vert(Y_, hint, 1), vert(Y_, hint, 2));
-                if (!any || d < cap) cap = d, x = p, any = true;
-            }
-        }
-        if (!Y_.closed || hint == UINT32_MAX) return !inside(Y_, x);
-        Hit hit = closest_point(Y_, x, cap * (1.0 + 1e-9) + 1e-300);
-        if (hit.tri == UINT32_MAX) hit = closest_point(Y_, x);
-        return !inside_given_closest(Y_, x, hit);
+        V3 pts[3 * kMaxLeaf];
+        int np = 0;
+        for (uint32_t i = 0; i < count; ++i)
+            if (group >> i & 1)
+                for (int k = 0; k < 3; ++k) pts[np++] = st[i].q[k];
+        return !moved_patch_inside(Y_, pts, np, v, hint);
     }
 
     const GeomView& X_;
     const GeomView& Y_;
     const ChunkMotion& m_;
     double shift_;
-    ChunkWork& w_;
     uint32_t near_[kMaxNear];
     uint32_t near_count_ = 0;
 };
@@ -324,12 +268,12 @@ private:
 // Y's patches stay put, X's triangles are swept).
 class FixedInMoving {
 public:
-    FixedInMoving(const GeomView& X, const GeomView& Y, const ChunkMotion& m, double shift, ChunkWork& w)
-        : X_(X), Y_(Y), m_(m), shift_(shift), w_(w), R0t_(transpose(m.R0)), node_(X.num_nodes),
+    FixedInMoving(const GeomView& X, const GeomView& Y, const ChunkMotion& m, double shift)
+        : X_(X), Y_(Y), m_(m), shift_(shift), R0t_(transpose(m.R0)), node_(X.num_nodes),
           node_done_(X.num_nodes, 0), tri_(X.num_tri), tri_done_(X.num_tri, 0) {}
 
     bool run() {
-        return walk_near(Y_, X_, w_, [&](const BvhNode& n, double* reach) {
+        return walk_near(Y_, X_, [&](const BvhNode& n, double* reach) {
             const V3 lo{n.lo[0], n.lo[1], n.lo[2]}, hi{n.hi[0], n.hi[1], n.hi[2]};
             // X's surface moves at most `travel` from its place at s0, so a ball farther than
             // rho + travel from it at s0 never meets it in the chunk and keeps its side.
@@ -367,14 +311,13 @@ private:
     }
 
     bool leaf(const BvhNode& n, uint32_t hint) {
-        ++w_.leaves;
         if (n.count > kMaxLeaf) return false;
         const uint32_t* tris = Y_.prims + n.first;
         V3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
         for (uint32_t i = 0; i < n.count; ++i)
             for (int k = 0; k < 3; ++k) lo = vmin(lo, vert(Y_, tris[i], k)), hi = vmax(hi, vert(Y_, tris[i], k));
         // X's triangles whose swept hulls could meet the leaf moved by up to shift.
-        const double grow = shift_ + kTau;
+        const double grow = shift_ + kSeparationTau;
         near_count_ = 0;
         const bool listed = visit_bvh(
             X_,
@@ -404,17 +347,17 @@ private:
         if (hint != UINT32_MAX && !is_zero(X_.normal[hint]) &&
             moved_clear(tris, count, group, shift_ * (m_.R0 * X_.normal[hint])))
             return true;
-        V3 normals[kMaxTouched];
+        V3 normals[kMaxTouching];
         uint32_t touched = 0;
         for (uint32_t k = 0; k < near_count_; ++k) {
             bool hits = false;
             for (uint32_t i = 0; i < count && !hits; ++i) {
                 if (!(group >> i & 1)) continue;
                 const V3 p[3] = {vert(Y_, tris[i], 0), vert(Y_, tris[i], 1), vert(Y_, tris[i], 2)};
-                hits = !static_misses_swept(p, near_[k], m_.mu, &w_.axis_tests);
+                hits = !static_misses_swept(p, near_[k], m_.mu);
             }
             if (!hits) continue;
-            if (touched >= kMaxTouched || is_zero(X_.normal[near_tri_[k]])) return false;
+            if (touched >= kMaxTouching || is_zero(X_.normal[near_tri_[k]])) return false;
             normals[touched++] = m_.R0 * X_.normal[near_tri_[k]];
         }
         if (touched == 0) return outside(tris, count, group, V3{0, 0, 0});
@@ -426,7 +369,7 @@ private:
             if (!(group >> i & 1)) continue;
             const V3 p[3] = {vert(Y_, tris[i], 0) + v, vert(Y_, tris[i], 1) + v, vert(Y_, tris[i], 2) + v};
             for (uint32_t k = 0; k < near_count_; ++k)
-                if (!static_misses_swept(p, near_[k], m_.mu, &w_.axis_tests)) return false;
+                if (!static_misses_swept(p, near_[k], m_.mu)) return false;
         }
         return outside(tris, count, group, v);
     }
@@ -443,7 +386,6 @@ private:
     const GeomView& Y_;
     const ChunkMotion& m_;
     double shift_;
-    ChunkWork& w_;
     M3 R0t_;
     std::vector<SweptBall> node_;
     std::vector<uint8_t> node_done_;
@@ -476,21 +418,13 @@ ChunkMotion chunk_motion(const hd::Rigid& TY, const double start[6], const doubl
     return m;
 }
 
-bool surfaces_shallow_over_chunk(const hd::GeomView& X, const hd::GeomView& Y, const ChunkMotion& m, double eps,
-                                 ChunkWork* work) {
+bool surfaces_shallow_over_chunk(const hd::GeomView& X, const hd::GeomView& Y, const ChunkMotion& m, double eps) {
     // Constant sides off the surface need integer winding numbers: watertight parts only.
     if (!X.watertight || !Y.watertight || X.num_tri == 0 || Y.num_tri == 0) return false;
-    ChunkWork w;
     const double shift = kChunkShift * eps;
     // The scratch lists are large: on the heap, one direction at a time.
-    bool ok = std::make_unique<MovingInFixed>(X, Y, m, shift, w)->run() &&
-              std::make_unique<FixedInMoving>(X, Y, m, shift, w)->run();
-    if (work) {
-        work->nodes += w.nodes;
-        work->leaves += w.leaves;
-        work->axis_tests += w.axis_tests;
-    }
-    return ok;
+    return std::make_unique<MovingInFixed>(X, Y, m, shift)->run() &&
+           std::make_unique<FixedInMoving>(X, Y, m, shift)->run();
 }
 
 }  // namespace cadmate

@@ -51,12 +51,7 @@ struct ChunkMotion {
 ChunkMotion chunk_motion(const hd::Rigid& TY, const double start[6], const double action[6], double s0, double s1,
                          double radius);
 
-struct ChunkWork {
-    uint64_t nodes = 0, leaves = 0, axis_tests = 0;
-};
-
 // true: the claim above holds over the chunk (both directions). eps: the sweep's tolerance.
-bool surfaces_shallow_over_chunk(const hd::GeomView& X, const hd::GeomView& Y, const ChunkMotion& m, double eps,
-                                 ChunkWork* work = nullptr);
+bool surfaces_shallow_over_chunk(const hd::GeomView& X, const hd::GeomView& Y, const ChunkMotion& m, double eps);
 
 }  // namespace cadmate

@@ -61,7 +61,9 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
         size_t chunk_action = SIZE_MAX, chunk_end = 0;
         size_t chunk_len = kFirstChunk;  // poses the next try covers
         size_t retry_at = 0;             // first pose of the action the next try may start at
-        bool contact = false;            // the last full test cleared it in contact (no clearance)
+        // The last full test cleared it in contact or near it (a clearance skipping fewer than
+        // kChunkBelowSteps poses): worth a chunk try.
+        bool near_contact = false;
     };
     std::vector<Other> others;
     for (size_t j = 0; j < a.parts.size(); ++j) {
@@ -78,13 +80,13 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
     // colliding part: a pair skipped here is proven max(P, D) < eps - delta, which dense
     // also reports clear, so both sweeps name the same contact at the same pose.
     const hd::GeomView moving_view = view(*moving);
-    // In contact (no clearance to skip by) the skipping sweep tries to prove the next poses of
-    // the action at once: where that holds, the pair's verdict at each of them needs only the
+    // In or near contact (little or no clearance to skip by) the skipping sweep tries to prove
+    // the next poses of the action at once: where that holds, the pair's verdict at each of them needs only the
     // broad phase and D's probes (hd::test_pair_shallow_surfaces), the dense verdict bit for bit.
     const bool chunks = !opt.dense && opt.chunk_certificates;
     auto proven_shallow = [&](Other& o, size_t action, size_t k, size_t n, const Pose& from, const Action& act) {
         if (o.chunk_action == action && k <= o.chunk_end) return true;
-        if (!chunks || !o.contact || k < o.retry_at || k >= n) return false;
+        if (!chunks || !o.near_contact || k < o.retry_at || k >= n) return false;
         const size_t end = std::min(n, k + o.chunk_len);
         ++local.chunk_tries;
         const ChunkMotion m =
@@ -113,7 +115,7 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
                 r = hd::test_pair(moving_view, T, o.geom, o.T, tol);
                 ++local.pair_tests;
                 local.patches += r.patches;
-                o.contact = !r.collide && r.clearance < kChunkBelowSteps * tol.step;
+                o.near_contact = !r.collide && r.clearance < kChunkBelowSteps * tol.step;
             }
             if (r.collide) {
                 out.collided = true;

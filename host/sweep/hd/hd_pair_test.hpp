@@ -329,17 +329,9 @@ private:
         return triangles_touching(Y_, a, b, c, kSeparationTau, touching_, &touching_count_, max_count);
     }
 
-    // The common way out of the touched triangles: their normalised normal sum, when every
-    // one of them leans along it (else a crease: no shift certificate).
+    // The common way out of the touched triangles (hd::lean_direction).
     CADMATE_HD bool shift_direction(V3* dir) const {
-        V3 n{0, 0, 0};
-        for (uint32_t i = 0; i < touching_count_; ++i) n += Y_.normal[touching_[i]];
-        if (!(norm(n) > 1e-9)) return false;
-        n = normalized(n);
-        for (uint32_t i = 0; i < touching_count_; ++i)
-            if (dot(Y_.normal[touching_[i]], n) <= 0.05) return false;
-        *dir = n;
-        return true;
+        return lean_direction(touching_count_, [&](uint32_t i) { return Y_.normal[touching_[i]]; }, dir);
     }
 
     // Outside certificate for a watertight Y. A patch that meets none of Y's triangles lies in
@@ -359,7 +351,7 @@ private:
         touching_count_ = 0;
         if (!touching(a + v, b + v, c + v, 0)) return false;
         const V3 pts[3] = {a, b, c};
-        return !shifted_inside(pts, 3, v, near_tri);
+        return !moved_patch_inside(Y_, pts, 3, v, near_tri);
     }
 
     // outside_certificate for a whole leaf at once (its triangles, mapped, in pts): when the
@@ -368,23 +360,8 @@ private:
     // decides the whole leaf. `hint`: a triangle of Y near the leaf (its parent's closest).
     CADMATE_HD bool leaf_outside(const BvhNode& n, const V3* pts, uint32_t hint) {
         const uint32_t count = n.count;
-        uint32_t reached = 1;  // bit mask of triangles connected to the first
-        for (bool grew = true; grew;) {
-            grew = false;
-            for (uint32_t i = 0; i < count; ++i) {
-                if (reached >> i & 1) continue;
-                const Tri3& ti = X_.tri[X_.prims[n.first + i]];
-                for (uint32_t j = 0; j < count && !(reached >> i & 1); ++j) {
-                    if (!(reached >> j & 1)) continue;
-                    const Tri3& tj = X_.tri[X_.prims[n.first + j]];
-                    for (int a = 0; a < 3; ++a)
-                        for (int b = 0; b < 3; ++b)
-                            if (ti.i[a] == tj.i[b]) reached |= 1u << i;
-                }
-                grew = grew || (reached >> i & 1);
-            }
-        }
-        if (reached != (1u << count) - 1) return false;
+        uint32_t groups[8];  // count <= 8: the caller's points hold 3 * count <= 24
+        if (connected_groups(X_, X_.prims + n.first, count, groups) != 1) return false;
         const V3 g = (pts[0] + pts[1] + pts[2]) / 3.0;
         // The shift is a proof for any direction (the moved leaf is disjoint from Y and
         // outside: every point of the leaf is within eps of a point outside Y). Try the nearby
@@ -411,27 +388,7 @@ private:
             touching_count_ = 0;
             if (!touching(pts[3 * i] + v, pts[3 * i + 1] + v, pts[3 * i + 2] + v, 0)) return false;
         }
-        return !shifted_inside(pts, int(3 * count), v, hint);
-    }
-
-    // Inside-ness of a patch moved by v (its points pts[0..np) before the move) that is
-    // connected and meets no triangle of Y: all of it lies on one side of Y's surface, so any
-    // of its points decides. The one taken is the moved point nearest a triangle of Y known
-    // to be near (the hint), and its closest-point query is capped at that distance: the
-    // closest point is within the cap, so the capped query finds it and prunes from the start
-    // (a patch's centre can be far from Y when the patch is long: a cylinder's side faces).
-    CADMATE_HD bool shifted_inside(const V3* pts, int np, V3 v, uint32_t hint) const {
-        if (!Y_.closed || hint == UINT32_MAX) return inside(Y_, pts[0] + v);
-        V3 x = pts[0] + v;
-        double cap = 1e300;
-        for (int k = 0; k < np; ++k) {
-            const V3 p = pts[k] + v;
-            const double d = point_triangle_distance(p, vert(Y_, hint, 0), vert(Y_, hint, 1), vert(Y_, hint, 2));
-            if (d < cap) cap = d, x = p;
-        }
-        Hit hit = closest_point(Y_, x, cap * (1.0 + 1e-9) + 1e-300);
-        if (hit.tri == UINT32_MAX) hit = closest_point(Y_, x);
-        return inside_given_closest(Y_, x, hit);
+        return !moved_patch_inside(Y_, pts, int(3 * count), v, hint);
     }
 
     // Free-space certificate: S = Y's triangles within reach of the patch; S' = those with

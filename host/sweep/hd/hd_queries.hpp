@@ -490,4 +490,66 @@ CADMATE_HD bool inside(const GeomView& g, V3 x) {
     return winding_number(g, x) >= 0.5;
 }
 
+// Inside-ness of a patch moved by v (its points pts[0..np) before the move) that is
+// connected and meets no triangle of g: all of it lies on one side of g's surface, so any of
+// its points decides. The one taken is the moved point nearest a triangle of g known to be
+// near (the hint), and its closest-point query is capped at that distance: the closest point
+// is within the cap, so the capped query finds it and prunes from the start (a patch's centre
+// can be far from g when the patch is long: a cylinder's side faces).
+CADMATE_HD bool moved_patch_inside(const GeomView& g, const V3* pts, int np, V3 v, uint32_t hint) {
+    if (!g.closed || hint == UINT32_MAX) return inside(g, pts[0] + v);
+    V3 x = pts[0] + v;
+    double cap = 1e300;
+    for (int k = 0; k < np; ++k) {
+        const V3 p = pts[k] + v;
+        const double d = point_triangle_distance(p, vert(g, hint, 0), vert(g, hint, 1), vert(g, hint, 2));
+        if (d < cap) cap = d, x = p;
+    }
+    Hit hit = closest_point(g, x, cap * (1.0 + 1e-9) + 1e-300);
+    if (hit.tri == UINT32_MAX) hit = closest_point(g, x);
+    return inside_given_closest(g, x, hit);
+}
+
+// The common way out of touched triangles: the normalised sum of normal(0..count), when every
+// one of them leans along it (n . n_i > 0.05; else a crease, no common direction).
+template <class Normal>
+CADMATE_HD bool lean_direction(uint32_t count, Normal&& normal, V3* dir) {
+    V3 n{0, 0, 0};
+    for (uint32_t i = 0; i < count; ++i) n += normal(i);
+    if (!(norm(n) > 1e-9)) return false;
+    n = normalized(n);
+    for (uint32_t i = 0; i < count; ++i)
+        if (dot(normal(i), n) <= 0.05) return false;
+    *dir = n;
+    return true;
+}
+
+// Splits triangles tris[0..count) of g (count <= 32) into groups connected through shared
+// vertices: groups[0..return) are bit masks, the lowest-index remaining triangle's group
+// first. A moved group that meets no triangle of another surface is connected, so one of its
+// points decides its side.
+CADMATE_HD int connected_groups(const GeomView& g, const uint32_t* tris, uint32_t count, uint32_t* groups) {
+    uint32_t left = count >= 32 ? 0xffffffffu : (1u << count) - 1;
+    int n = 0;
+    while (left) {
+        uint32_t group = left & (~left + 1);
+        for (bool grew = true; grew;) {
+            grew = false;
+            for (uint32_t i = 0; i < count; ++i) {
+                if (!(left >> i & 1) || (group >> i & 1)) continue;
+                for (uint32_t j = 0; j < count && !(group >> i & 1); ++j) {
+                    if (!(group >> j & 1)) continue;
+                    for (int a = 0; a < 3; ++a)
+                        for (int b = 0; b < 3; ++b)
+                            if (g.tri[tris[i]].i[a] == g.tri[tris[j]].i[b]) group |= 1u << i;
+                }
+                grew = grew || (group >> i & 1);
+            }
+        }
+        groups[n++] = group;
+        left &= ~group;
+    }
+    return n;
+}
+
 }  // namespace cadmate::hd
