@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <string>
 
 #include "collision_reference.hpp"
 #include "core/rng.hpp"
@@ -55,6 +56,22 @@ double sampled_P(const Scene& sc, const Pose& p, double h) {
 // Tight fit: inscribed 24-gon peg of radius 0.2 in a circumscribed 24-gon hole of radius 0.2.
 Scene peg_in_plate() {
     return {cylinder(0.2, 0.5, 24, Polygon::Inscribed), plate_with_hole(1.0, 0.2, 0.2, 24)};
+}
+
+// The base Part_0 (fixed, at the origin) and Part_1 (the one to move) at `pose`.
+Assembly two_parts(const std::string& id, const Mesh& fixed, const Mesh& moving, const Pose& pose) {
+    Assembly a;
+    a.id = id;
+    for (int i = 0; i < 2; ++i) {
+        Part p;
+        p.id = "Part_" + std::to_string(i);
+        p.mesh_path = p.id + ".obj";
+        p.mesh = std::make_shared<const Mesh>(i == 0 ? fixed : moving);
+        p.initial_pose = p.final_pose = i == 0 ? Pose{0, 0, 0, 0, 0, 0} : pose;
+        a.parts.push_back(p);
+    }
+    a.base = "Part_0";
+    return a;
 }
 
 }  // namespace
@@ -137,17 +154,7 @@ TEST(ChunkCertificate, ProvenChunksStayShallowUnderBruteForce) {
 // uses chunk certificates, and in the dense sweep; the certificates do cover poses there.
 TEST(ChunkCertificate, DefaultSweepKeepsTheDenseVerdictsOnInsertions) {
     const Scene sc = peg_in_plate();
-    Assembly a;
-    a.id = "chunk-insertions";
-    for (int i = 0; i < 2; ++i) {
-        Part p;
-        p.id = "Part_" + std::to_string(i);
-        p.mesh_path = p.id + ".obj";
-        p.mesh = std::make_shared<const Mesh>(i == 0 ? sc.fixed : sc.moving);
-        p.initial_pose = p.final_pose = i == 0 ? Pose{0, 0, 0, 0, 0, 0} : Pose{0, 0, 0.5, 0, 0, 0};
-        a.parts.push_back(p);
-    }
-    a.base = "Part_0";
+    const Assembly a = two_parts("chunk-insertions", sc.fixed, sc.moving, {0, 0, 0.5, 0, 0, 0});
     GeometryCache cache;
     const auto g = cache.get(a);
     Rng rng(7);
@@ -206,17 +213,7 @@ TEST(ChunkCertificate, NearContactSlidesAreProvenAndKeepTheDenseVerdicts) {
     SweepStats chunked;
     for (size_t i = 0; i < cases.size(); ++i) {
         const Case& c = cases[i];
-        Assembly a;
-        a.id = "near-contact-" + std::to_string(i);
-        for (int k = 0; k < 2; ++k) {
-            Part p;
-            p.id = "Part_" + std::to_string(k);
-            p.mesh_path = p.id + ".obj";
-            p.mesh = std::make_shared<const Mesh>(k == 0 ? c.fixed : c.moving);
-            p.initial_pose = p.final_pose = k == 0 ? Pose{0, 0, 0, 0, 0, 0} : c.start;
-            a.parts.push_back(p);
-        }
-        a.base = "Part_0";
+        const Assembly a = two_parts("near-contact-" + std::to_string(i), c.fixed, c.moving, c.start);
         GeometryCache cache;
         const auto g = cache.get(a);
         ExecutedMove mv;
