@@ -325,7 +325,7 @@ stage_rollout4b() {
   local rc=$?
   say "--- cadmate rollout: exit $rc"
   [ $rc -eq 0 ] || STATUS=1
-  grep -E 'rollout: (model loaded|[0-9]+ conversations|time split|scoring)|score:' "$OUT/rollout4b.log" | tee -a "$LOG"
+  grep -E 'rollout: (model loaded|[0-9]+ conversations|time split|after batch|scoring)|score:' "$OUT/rollout4b.log" | tee -a "$LOG"
   # RO_BENCH_ROLLOUTS (default 64 x 8): fewer when the GT-like sweeps would outrun the stage's
   # timeout (contact poses: ~7 ms each on a CPU core); the report gives seconds a rollout.
   local nb=${RO_BENCH_ROLLOUTS:-$(( ${RO_ASSEMBLIES:-64} * 8 ))}
@@ -345,6 +345,11 @@ m = re.search(r"time split: model ([\d.]+) s, inputs \(rendering \+ prompt text\
 if m:
     for k, v in zip(["model_s", "inputs_s", "encode_s", "engine_s"], m.groups()):
         fig["rollout4b_" + k] = float(v)
+# The running totals of the last batch that ended (all a run stopped by the timeout leaves).
+after = re.findall(r"after batch (\d+)/(\d+): (\d+) conversations, (\d+) turns, (\d+) new tokens in ([\d.]+) s; time split so far: model ([\d.]+) s, inputs ([\d.]+) s, encoding ([\d.]+) s, engine ([\d.]+) s", log)
+if after:
+    keys = ["batch", "batches", "conversations", "turns", "new_tokens", "seconds", "model_s", "inputs_s", "encode_s", "engine_s"]
+    fig["rollout4b_after_last_batch"] = dict(zip(keys, map(float, after[-1])))
 m = re.search(r"rollout: scoring \(parse \+ execute \+ sweeps when collisions are on\) ([\d.]+) s", log)
 if m:
     fig["rollout4b_scoring_s"] = float(m.group(1))

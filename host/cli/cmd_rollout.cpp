@@ -284,6 +284,12 @@ int run_rollout(const RolloutArgs& given, const CLI::App& app) {
         total.inputs_s += st.inputs_s;
         total.encode_s += st.encode_s;
         total.engine_s += st.engine_s;
+        // Running totals after every batch: a run stopped by a timeout still tells where its
+        // time went.
+        spdlog::info("rollout: after batch {}/{}: {} conversations, {} turns, {} new tokens in {:.1f} s; time split so "
+                     "far: model {:.2f} s, inputs {:.2f} s, encoding {:.2f} s, engine {:.2f} s",
+                     b + 1, batches, total.conversations, total.turns, total.new_tokens, total.seconds, total.model_s,
+                     total.inputs_s, total.encode_s, total.engine_s);
     }
     out.flush();
     if (!out) throw model::ModelError(a.out + ": write failed");
