@@ -90,12 +90,14 @@ int run(std::vector<Assembly> assemblies, size_t per, uint64_t seed, const char*
     std::printf("{\"source\": \"%s\", \"rollouts\": %zu, \"moves\": %zu, \"collided\": %zu, \"gpu_cpu_mismatches\": %zu, "
                 "\"cpu_dense_default_mismatches\": %s, \"gpu_seconds\": %.3f, \"gpu_upload_ms\": %.1f, "
                 "\"gpu_integrate_ms\": %.1f, \"gpu_sweep_ms\": %.1f, \"gpu_download_ms\": %.1f, \"poses\": %llu, "
-                "\"items\": %llu, \"items_tested\": %llu, \"cpu_seconds\": %.3f, \"cpu_threads\": %d, "
+                "\"items\": %llu, \"items_tested\": %llu, \"items_shallow\": %llu, \"chunks_proven\": %llu, "
+                "\"chunk_tries\": %llu, \"cpu_seconds\": %.3f, \"cpu_threads\": %d, "
                 "\"cpu_dense_seconds\": %.3f, \"speedup\": %.2f}\n",
                 source, ex.size(), refs.size(), collided, mismatches,
                 dense ? std::to_string(dense_mismatches).c_str() : "null", gpu_s, st.upload_ms, st.integrate_ms,
                 st.sweep_ms, st.download_ms, (unsigned long long)st.poses, (unsigned long long)st.items,
-                (unsigned long long)st.tested, cpu_s, tbb::this_task_arena::max_concurrency(), dense_s,
+                (unsigned long long)st.tested, (unsigned long long)st.shallow_tests,
+                (unsigned long long)st.chunks_proven, (unsigned long long)st.chunk_tries, cpu_s, tbb::this_task_arena::max_concurrency(), dense_s,
                 gpu_s > 0 ? cpu_s / gpu_s : 0.0);
     std::fflush(stdout);
     return mismatches == 0 && dense_mismatches == 0 ? 0 : 1;

@@ -1,4 +1,5 @@
-// Small hand-built assemblies shared by the CLI-level tests (render, report).
+// Small hand-built assemblies shared by the tests (CLI-level: render, report; sweeps: chunk
+// certificates on the CPU and the GPU).
 #pragma once
 
 #include <memory>
@@ -30,6 +31,22 @@ inline Assembly peg_on_slab(const std::string& id = "peg-on-slab") {
     a.parts = {base, peg};
     a.has_order = true;
     a.order = {"Part_1"};
+    return a;
+}
+
+// The base Part_0 (fixed, at the origin) and Part_1 (the one to move) at `pose`.
+inline Assembly two_parts(const std::string& id, const Mesh& fixed, const Mesh& moving, const Pose& pose) {
+    Assembly a;
+    a.id = id;
+    for (int i = 0; i < 2; ++i) {
+        Part p;
+        p.id = "Part_" + std::to_string(i);
+        p.mesh_path = p.id + ".obj";
+        p.mesh = std::make_shared<const Mesh>(i == 0 ? fixed : moving);
+        p.initial_pose = p.final_pose = i == 0 ? Pose{0, 0, 0, 0, 0, 0} : pose;
+        a.parts.push_back(p);
+    }
+    a.base = "Part_0";
     return a;
 }
 

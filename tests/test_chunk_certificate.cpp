@@ -19,9 +19,11 @@
 #include "sweep/hd/hd_pose.hpp"
 #include "sweep/part_geometry.hpp"
 #include "sweep/sweep.hpp"
+#include "test_assemblies.hpp"
 
 using namespace cadmate;
 using namespace cadmate::test_meshes;
+using cadmate::test_assemblies::two_parts;
 
 namespace {
 
@@ -56,22 +58,6 @@ double sampled_P(const Scene& sc, const Pose& p, double h) {
 // Tight fit: inscribed 24-gon peg of radius 0.2 in a circumscribed 24-gon hole of radius 0.2.
 Scene peg_in_plate() {
     return {cylinder(0.2, 0.5, 24, Polygon::Inscribed), plate_with_hole(1.0, 0.2, 0.2, 24)};
-}
-
-// The base Part_0 (fixed, at the origin) and Part_1 (the one to move) at `pose`.
-Assembly two_parts(const std::string& id, const Mesh& fixed, const Mesh& moving, const Pose& pose) {
-    Assembly a;
-    a.id = id;
-    for (int i = 0; i < 2; ++i) {
-        Part p;
-        p.id = "Part_" + std::to_string(i);
-        p.mesh_path = p.id + ".obj";
-        p.mesh = std::make_shared<const Mesh>(i == 0 ? fixed : moving);
-        p.initial_pose = p.final_pose = i == 0 ? Pose{0, 0, 0, 0, 0, 0} : pose;
-        a.parts.push_back(p);
-    }
-    a.base = "Part_0";
-    return a;
 }
 
 }  // namespace

@@ -1,14 +1,22 @@
 // The GPU sweep (kernels/sweep/) against its CPU twins: pose integration bit for bit, and
 // whole sweeps of random rollouts over synthetic (and, when present, real) assemblies:
 // identical flags, contacts' action, s and part, and bit-identical depths (the pair test is
-// one source compiled for both). Skips with a message where no GPU can run.
+// one source compiled for both). The chunk certificates alone against the CPU's on random
+// near-contact motions, and sweeps of insertions (contact phases, where certificates cover
+// poses) against the dense CPU sweep. Skips with a message where no GPU can run.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <iostream>
 
+#include "core/rng.hpp"
 #include "data/dataset_io.hpp"
+#include "mesh_builders.hpp"
+#include "sweep/chunk_certificate.hpp"
+#include "sweep/part_geometry.hpp"
+#include "test_assemblies.hpp"
 #include "sweep/flat_moves.hpp"
 #include "synth/random_rollout.hpp"
 #include "synth/synth.hpp"
@@ -170,5 +178,109 @@ TEST(GpuSweep, MatchesCpuSweepOnRealAssemblies) {
     const auto gpu = gpu::sweep_moves_cuda(b.refs, opt);
     for (size_t i = 0; i < b.refs.size(); ++i)
         expect_same(sweep_move(*b.refs[i].assembly, *b.refs[i].geometry, *b.refs[i].move, opt), gpu[i], i);
+#endif
+}
+
+// The certificate kernel against its CPU twin (the same hd source with the CPU's cache): random
+// motions of a peg in and around its tight hole and of a block on a face, some proven, some
+// refused; every verdict must match.
+TEST(GpuSweep, ChunkCertificatesMatchTheCpuTwin) {
+    SKIP_WITHOUT_GPU();
+#if defined(CADMATE_HAVE_CUDA)
+    using namespace test_meshes;
+    constexpr double kEps = 0.01;
+    const std::vector<std::pair<Mesh, Mesh>> scenes = {
+        {cylinder(0.2, 0.5, 24, Polygon::Inscribed), plate_with_hole(1.0, 0.2, 0.2, 24)},
+        {box(0.4, 0.4, 0.2), box(2, 2, 0.5)}};
+    Rng rng(2027);
+    int proven = 0, refused = 0;
+    for (size_t k = 0; k < scenes.size(); ++k) {
+        const auto gx = build_part_geometry(scenes[k].first), gy = build_part_geometry(scenes[k].second);
+        std::vector<hd::ChunkMotion> motions;
+        std::vector<uint8_t> cpu;
+        for (int i = 0; i < 48; ++i) {
+            const double off = rng.uniform(-1.5, 1.5) * kEps, tilt = rng.uniform(-1, 1) * 0.02;
+            Pose start;
+            Action act;
+            if (k == 0) {
+                start = {off, rng.uniform(-1, 1) * kEps, rng.uniform(-0.1, 0.3), tilt, 0, rng.uniform(-0.5, 0.5)};
+                act = {rng.uniform(-2, 2) * kEps, rng.uniform(-2, 2) * kEps, rng.uniform(-0.4, 0.1),
+                       rng.uniform(-1, 1) * 0.03, rng.uniform(-1, 1) * 0.03, rng.uniform(-0.3, 0.3)};
+            } else {
+                start = {rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), 0.35 + off, tilt, 0, rng.uniform(-1, 1)};
+                act = {rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(-2, 2) * kEps,
+                       rng.uniform(-1, 1) * 0.03, rng.uniform(-1, 1) * 0.03, rng.uniform(-0.5, 0.5)};
+            }
+            const double s0 = rng.uniform(0, 0.5), s1 = s0 + rng.uniform(0.05, 0.5);
+            const Pose origin{0, 0, 0, 0, 0, 0};
+            motions.push_back(chunk_motion(hd::pose_rigid(origin.data()), start.data(), act.data(), s0, s1, gx->radius));
+            cpu.push_back(surfaces_shallow_over_chunk(view(*gx), view(*gy), motions.back(), kEps) ? 1 : 0);
+        }
+        const std::vector<uint8_t> gpu = gpu::chunk_certificates_cuda(gx, gy, motions, kEps);
+        ASSERT_EQ(gpu.size(), cpu.size());
+        for (size_t i = 0; i < cpu.size(); ++i) {
+            EXPECT_EQ(int(gpu[i]), int(cpu[i])) << "scene " << k << " motion " << i;
+            (cpu[i] ? proven : refused) += 1;
+        }
+    }
+    EXPECT_GE(proven, 10);
+    EXPECT_GE(refused, 10);
+#endif
+}
+
+// Insertions (a peg lowered into its tight hole with small offsets, tilts and turns, some
+// pressed into the wall): the GPU sweep, whose certificates cover contact poses, gives the
+// dense CPU sweep's results, and the same with its certificates off.
+TEST(GpuSweep, InsertionsKeepTheDenseVerdictsUnderChunkCertificates) {
+    SKIP_WITHOUT_GPU();
+#if defined(CADMATE_HAVE_CUDA)
+    using namespace test_meshes;
+    constexpr double kEps = 0.01;
+    const Assembly a = test_assemblies::two_parts("gpu-insertions", plate_with_hole(1.0, 0.2, 0.2, 24),
+                                                  cylinder(0.2, 0.5, 24, Polygon::Inscribed), {0, 0, 0.5, 0, 0, 0});
+    GeometryCache cache;
+    const auto g = cache.get(a);
+    Rng rng(8);
+    std::vector<ExecutedMove> moves(40);
+    for (size_t i = 0; i < moves.size(); ++i) {
+        ExecutedMove& mv = moves[i];
+        mv.part = 1;
+        mv.start = {rng.uniform(-1, 1) * kEps, rng.uniform(-1, 1) * kEps, 0.5, 0, 0, rng.uniform(-0.3, 0.3)};
+        mv.world = {a.parts[0].initial_pose, mv.start};
+        mv.placed = {1, 0};
+        const double press = i % 4 == 0 ? rng.uniform(1, 4) * kEps : rng.uniform(-0.5, 0.5) * kEps;
+        mv.actions.push_back({press, 0, -0.45, rng.uniform(-1, 1) * 0.01, 0, rng.uniform(-0.2, 0.2)});
+        mv.actions.push_back({0, 0, -0.1, 0, 0, 0});
+    }
+    std::vector<SweepMoveRef> refs;
+    for (const ExecutedMove& mv : moves) refs.push_back({&a, g.get(), &mv});
+    SweepOptions dense;
+    dense.dense = true;
+    size_t collided = 0;
+    for (bool chunks : {true, false}) {
+        SweepOptions opt;
+        opt.chunk_certificates = chunks;
+        gpu::GpuSweepStats st;
+        const auto out = gpu::sweep_moves_cuda(refs, opt, &st);
+        ASSERT_EQ(out.size(), refs.size());
+        collided = 0;
+        for (size_t i = 0; i < refs.size(); ++i) {
+            const TurnCollision cpu = sweep_move(a, *g, moves[i], dense);
+            collided += cpu.collided;
+            expect_same(cpu, out[i], i);
+        }
+        std::cout << "[ gpu insertions ] chunks " << (chunks ? "on" : "off") << ": " << collided << "/" << refs.size()
+                  << " collided, tested " << st.tested << " (shallow " << st.shallow_tests << "), chunks "
+                  << st.chunks_proven << "/" << st.chunk_tries << "\n";
+        if (chunks) {
+            EXPECT_GT(st.chunks_proven, 0u);
+            EXPECT_GT(st.shallow_tests, 0u);
+        } else {
+            EXPECT_EQ(st.chunk_tries, 0u);
+            EXPECT_EQ(st.shallow_tests, 0u);
+        }
+    }
+    EXPECT_GE(collided, 5u);
+    EXPECT_LE(collided, 35u);
 #endif
 }

@@ -46,16 +46,17 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
         size_t k = 0;
         for (size_t i = 0; i < assemblies.size(); ++i)
             for (size_t m = 0; m < executions[i]->moves.size(); ++m) out[i].push_back(flat[k++]);
-        spdlog::info("gpu sweep: {} moves, {} dense poses, {} (pose, part) items, {} tested in {} rounds | "
-                     "upload {:.1f} ms ({} geometries new, {} cached), integration {:.1f} ms, sweep {:.1f} ms, "
-                     "results {:.1f} ms{}",
-                     stats.moves, stats.poses, stats.items, stats.tested, stats.rounds, stats.upload_ms,
+        spdlog::info("gpu sweep: {} moves, {} dense poses, {} (pose, part) items, {} tested in {} rounds ({} under "
+                     "chunk certificates, {}/{} proven) | upload {:.1f} ms ({} geometries new, {} cached), "
+                     "integration {:.1f} ms, sweep {:.1f} ms, results {:.1f} ms{}",
+                     stats.moves, stats.poses, stats.items, stats.tested, stats.rounds, stats.shallow_tests,
+                     stats.chunks_proven, stats.chunk_tries, stats.upload_ms,
                      stats.cache_misses, stats.cache_hits, stats.integrate_ms, stats.sweep_ms, stats.download_ms,
                      stats.cpu_moves ? fmt::format(" ({} over-long moves on the CPU)", stats.cpu_moves) : "");
         if (totals) {
             totals->poses += stats.poses;
             totals->checked += stats.tested;  // (pose, part) items tested
-            totals->pair_tests += stats.tested;
+            totals->pair_tests += stats.tested - stats.shallow_tests;
             totals->sweeps += refs.size();
         }
         return out;

@@ -6,11 +6,18 @@
 //   select:     P threads   -> worklist of unresolved items whose pose index is a multiple of
 //                              the round's stride and that precede the move's first known hit
 //   test:       persistent threads pulling worklist items from an atomic counter (one slow
-//               contact test does not hold up a block); hd::test_pair per item
+//               contact test does not hold up a block); hd::test_pair per item, or
+//               hd::test_pair_shallow_surfaces where a chunk certificate covers the item
 //   cover:      one thread per item tested clear: marks the same part's items at poses whose
 //               displacement from it is below the proven clearance (P is 1-Lipschitz)
-// Rounds use strides 16, 4, 1, so after the last every item before the first hit is tested
-// or proven clear: the first hit (lowest pose, then lowest part) is the dense sweep's.
+//   certify:    persistent threads over the items a full test cleared in or near contact
+//               (clearance < kChunkBelowSteps steps): hd::surfaces_shallow_over_chunk over the
+//               poses up to the next one of the round's stride (same action); where it holds,
+//               those items need only the shallow verdict (the CPU sweep's chunk certificates,
+//               sweep/hd/hd_chunk_certificate.hpp)
+// Rounds use strides 64, 16, 4, 1, so after the last every item before the first hit is tested
+// or proven clear: the first hit (lowest pose, then lowest part) is the dense sweep's. A
+// shallow verdict is the full test's at those poses, so the certificates change no result.
 #include <cuda_runtime.h>
 
 #include <algorithm>
@@ -22,6 +29,7 @@
 #include "kernels/common/device_buffer.hpp"
 #include "device/device_cache.hpp"
 #include "kernels/sweep/gpu_sweep.hpp"
+#include "sweep/hd/hd_chunk_certificate.hpp"
 #include "sweep/hd/hd_pair_test.hpp"
 
 namespace cadmate::gpu {
@@ -29,7 +37,17 @@ namespace {
 
 constexpr int kTestThreads = 64;
 constexpr unsigned long long kNoHit = ~0ull;
-enum : uint8_t { kUnknown = 0, kClear = 1, kHit = 2 };
+// kShallow: a chunk certificate covers the item (still to test, with the shallow test only).
+enum : uint8_t { kUnknown = 0, kClear = 1, kHit = 2, kShallow = 3 };
+// A full test clearing with less clearance than this many steps is worth a chunk try (the
+// CPU sweep's threshold).
+constexpr double kChunkBelowSteps = 4.0;
+
+// Device-side counters of one round.
+struct RoundCounters {
+    unsigned int work_count, next, cert_count, cert_next;
+    unsigned long long patches, shallow_tests, chunk_tries, chunks_proven;
+};
 
 // ---------------------------------------------------------------------------------------
 // Kernels
@@ -62,21 +80,22 @@ __global__ void select_kernel(const hd::PoseDesc* poses, uint32_t num_poses, con
     const unsigned long long base = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others;
     const unsigned long long hit = first_hit[pd.move];
     for (uint32_t j = 0; j < m.num_others; ++j) {
-        if (status[base + j] != kUnknown || hit_key(pd.local, j) >= hit) continue;
+        const uint8_t st = status[base + j];
+        if ((st != kUnknown && st != kShallow) || hit_key(pd.local, j) >= hit) continue;
         const unsigned int w = atomicAdd(work_count, 1u);
         work[w] = make_uint2(p, j);
     }
 }
 
-__global__ void __launch_bounds__(kTestThreads) test_kernel(const uint2* work, unsigned int n, unsigned int* next,
+__global__ void __launch_bounds__(kTestThreads) test_kernel(const uint2* work, unsigned int n, RoundCounters* rc,
                                                             const hd::PoseDesc* poses, const hd::MoveDesc* moves,
                                                             const hd::OtherDesc* others, const hd::GeomView* geoms,
                                                             const unsigned long long* item_base, double eps,
-                                                            double delta, uint8_t* status, double* depth,
+                                                            double delta, bool chunks, uint8_t* status, double* depth,
                                                             double* clearance, unsigned long long* first_hit,
-                                                            unsigned long long* patches) {
-    unsigned long long my_patches = 0;
-    for (unsigned int i = atomicAdd(next, 1u); i < n; i = atomicAdd(next, 1u)) {
+                                                            unsigned int* certs) {
+    unsigned long long my_patches = 0, my_shallow = 0;
+    for (unsigned int i = atomicAdd(&rc->next, 1u); i < n; i = atomicAdd(&rc->next, 1u)) {
         const uint2 w = work[i];
         const hd::PoseDesc& pd = poses[w.x];
         const hd::MoveDesc& m = moves[pd.move];
@@ -89,9 +108,14 @@ __global__ void __launch_bounds__(kTestThreads) test_kernel(const uint2* work, u
         tol.delta = delta;
         tol.step = pd.step;
         const hd::Rigid T = hd::pose_rigid(pd.pose);
-        const PairResult r = hd::test_pair(geoms[m.moving_geom], T, geoms[o.geom], o.T, tol);
-        my_patches += r.patches;
         const unsigned long long item = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + w.y;
+        const bool shallow = status[item] == kShallow;
+        const PairResult r = shallow ? hd::test_pair_shallow_surfaces(geoms[m.moving_geom], T, geoms[o.geom], o.T, tol)
+                                     : hd::test_pair(geoms[m.moving_geom], T, geoms[o.geom], o.T, tol);
+        my_patches += r.patches;
+        my_shallow += shallow;
+        if (chunks && !shallow && !r.collide && r.clearance < kChunkBelowSteps * pd.step)
+            certs[atomicAdd(&rc->cert_count, 1u)] = i;
         if (r.collide) {
             depth[item] = r.depth;
             status[item] = kHit;
@@ -101,7 +125,8 @@ __global__ void __launch_bounds__(kTestThreads) test_kernel(const uint2* work, u
             clearance[i] = r.clearance;
         }
     }
-    atomicAdd(patches, my_patches);
+    atomicAdd(&rc->patches, my_patches);
+    atomicAdd(&rc->shallow_tests, my_shallow);
 }
 
 __global__ void cover_kernel(const uint2* work, unsigned int n, const double* clearance, const hd::PoseDesc* poses,
@@ -119,12 +144,59 @@ __global__ void cover_kernel(const uint2* work, unsigned int n, const double* cl
     // the clearance keeps max(P, D) < eps - delta.
     for (uint32_t q = w.x + 1; q < last && poses[q].cum - pd.cum < c; ++q) {
         uint8_t& s = status[base + static_cast<unsigned long long>(q - first) * m.num_others];
-        if (s == kUnknown) s = kClear;
+        if (s == kUnknown || s == kShallow) s = kClear;
     }
     for (uint32_t q = w.x; q > first && pd.cum - poses[q - 1].cum < c; --q) {
         uint8_t& s = status[base + static_cast<unsigned long long>(q - 1 - first) * m.num_others];
-        if (s == kUnknown) s = kClear;
+        if (s == kUnknown || s == kShallow) s = kClear;
     }
+}
+
+// Chunk certificates for the items a full test cleared in or near contact (certs[0..n) index
+// the round's worklist): the poses after the item's, up to the next one of the round's stride
+// and within its action, are proven shallow at once; their unresolved items become kShallow.
+__global__ void __launch_bounds__(kTestThreads) certify_kernel(const uint2* work, const unsigned int* certs,
+                                                               unsigned int n, RoundCounters* rc, uint32_t stride,
+                                                               const hd::PoseDesc* poses, const hd::MoveDesc* moves,
+                                                               const hd::OtherDesc* others, const hd::GeomView* geoms,
+                                                               const double* actions,
+                                                               const unsigned long long* item_base, double eps,
+                                                               uint8_t* status) {
+    unsigned long long tries = 0, proven = 0;
+    for (unsigned int c = atomicAdd(&rc->cert_next, 1u); c < n; c = atomicAdd(&rc->cert_next, 1u)) {
+        const uint2 w = work[certs[c]];
+        const hd::PoseDesc& pd = poses[w.x];
+        const hd::MoveDesc& m = moves[pd.move];
+        const uint32_t last = m.first_pose + m.num_poses - 1;
+        uint32_t q1 = w.x + stride < last ? w.x + stride : last;
+        while (q1 > w.x && poses[q1].action != pd.action) --q1;
+        if (q1 <= w.x) continue;
+        // The action's start pose, accumulated as pose integration does.
+        double start[6];
+        for (int i = 0; i < 6; ++i) start[i] = m.start[i];
+        for (uint32_t a = 0; a < pd.action; ++a)
+            for (int i = 0; i < 6; ++i) start[i] = start[i] + actions[6 * size_t(m.first_action + a) + i];
+        const double* act = actions + 6 * size_t(m.first_action + pd.action);
+        const hd::OtherDesc& o = others[m.first_other + w.y];
+        const hd::ChunkMotion cm = hd::chunk_motion(o.T, start, act, pd.s, poses[q1].s, m.radius);
+        ++tries;
+        if (!hd::surfaces_shallow_over_chunk(geoms[m.moving_geom], geoms[o.geom], cm, eps, nullptr)) continue;
+        ++proven;
+        const unsigned long long base = item_base[pd.move] + w.y;
+        for (uint32_t q = w.x + 1; q <= q1; ++q) {
+            uint8_t& s = status[base + static_cast<unsigned long long>(q - m.first_pose) * m.num_others];
+            if (s == kUnknown) s = kShallow;
+        }
+    }
+    atomicAdd(&rc->chunk_tries, tries);
+    atomicAdd(&rc->chunks_proven, proven);
+}
+
+// One certificate per thread, X against Y (the comparison with the CPU twin).
+__global__ void certify_motions_kernel(hd::GeomView X, hd::GeomView Y, const hd::ChunkMotion* motions, uint32_t n,
+                                       double eps, uint8_t* out) {
+    const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < n) out[i] = hd::surfaces_shallow_over_chunk(X, Y, motions[i], eps, nullptr) ? 1 : 0;
 }
 
 // A move's first colliding (pose, other part), its depth and the pose itself (action, s):
@@ -233,11 +305,13 @@ DeviceBuffer integrate_on_device(FlatMoves& f, double step, DeviceBuffer& d_move
     return d_poses;
 }
 
-int persistent_blocks() {
+// Blocks of kTestThreads that fill the GPU for a persistent kernel.
+template <class Kernel>
+int persistent_blocks(Kernel kernel) {
     int device = 0, sms = 0, per_sm = 0;
     CADMATE_CUDA_CHECK(cudaGetDevice(&device));
     CADMATE_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
-    CADMATE_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, test_kernel, kTestThreads, 0));
+    CADMATE_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, kTestThreads, 0));
     return std::max(1, sms * std::max(1, per_sm));
 }
 
@@ -255,6 +329,22 @@ std::vector<hd::PoseDesc> integrate_poses_cuda(FlatMoves& f, double step) {
     std::vector<hd::PoseDesc> poses(f.total_poses);
     if (!poses.empty()) d_poses.download(poses.data(), sizeof(hd::PoseDesc) * poses.size());
     return poses;
+}
+
+std::vector<uint8_t> chunk_certificates_cuda(const std::shared_ptr<const PartGeometry>& X,
+                                             const std::shared_ptr<const PartGeometry>& Y,
+                                             const std::vector<hd::ChunkMotion>& motions, double eps) {
+    const auto dx = upload_geometry(X), dy = upload_geometry(Y);
+    const uint32_t n = uint32_t(motions.size());
+    DeviceBuffer d_motions = DeviceBuffer::from(motions), d_out(std::max<uint32_t>(n, 1));
+    if (n) {
+        certify_motions_kernel<<<blocks(n, 64), 64>>>(dx->view, dy->view, d_motions.as<const hd::ChunkMotion>(), n, eps,
+                                                       d_out.as<uint8_t>());
+        CADMATE_CUDA_CHECK_LAUNCH(certify_motions_kernel);
+    }
+    std::vector<uint8_t> out(n);
+    if (n) d_out.download(out.data(), n);
+    return out;
 }
 
 std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& refs, const SweepOptions& opt,
@@ -277,6 +367,8 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
             stats->items += b.items, stats->tested += b.tested, stats->cpu_moves += b.cpu_moves;
             stats->geometry_bytes_uploaded += b.geometry_bytes_uploaded, stats->cache_hits += b.cache_hits;
             stats->cache_misses += b.cache_misses, stats->rounds += b.rounds;
+            stats->patches += b.patches, stats->shallow_tests += b.shallow_tests;
+            stats->chunk_tries += b.chunk_tries, stats->chunks_proven += b.chunks_proven;
         }
         return first;
     }
@@ -317,41 +409,59 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
     st.integrate_ms = ms_since(t0);
 
     t0 = std::chrono::steady_clock::now();
-    DeviceBuffer d_work, d_clearance, d_counters(3 * sizeof(unsigned long long));
-    const int test_blocks = persistent_blocks();
-    for (uint32_t stride : {16u, 4u, 1u}) {
+    DeviceBuffer d_work, d_clearance, d_certs, d_counters(sizeof(RoundCounters));
+    RoundCounters* rc = d_counters.as<RoundCounters>();
+    const int test_blocks = persistent_blocks(test_kernel), certify_blocks = persistent_blocks(certify_kernel);
+    const bool chunks = !opt.dense && opt.chunk_certificates;
+    for (uint32_t stride : {64u, 16u, 4u, 1u}) {
         if (P == 0) break;
-        d_counters.fill_bytes(0, 3 * sizeof(unsigned long long));
-        unsigned int* work_count = d_counters.as<unsigned int>();
-        unsigned int* next = work_count + 1;
-        unsigned long long* patches = d_counters.as<unsigned long long>() + 1;
+        d_counters.fill_bytes(0, sizeof(RoundCounters));
         // Worst case every unresolved item of the stride's poses: at most I.
         const uint64_t cap = std::max<uint64_t>(I, 1);
         if (d_work.bytes() < cap * sizeof(uint2)) {
             d_work = DeviceBuffer(cap * sizeof(uint2));
             d_clearance = DeviceBuffer(cap * sizeof(double));
+            if (chunks) d_certs = DeviceBuffer(cap * sizeof(unsigned int));
         }
         select_kernel<<<blocks(P, 256), 256>>>(d_poses.as<const hd::PoseDesc>(), uint32_t(P),
                                                d_moves.as<const hd::MoveDesc>(),
                                                d_item_base.as<const unsigned long long>(), d_status.as<const uint8_t>(),
                                                d_first_hit.as<const unsigned long long>(), stride, d_work.as<uint2>(),
-                                               work_count);
+                                               &rc->work_count);
         CADMATE_CUDA_CHECK_LAUNCH(select_kernel);
-        unsigned int n = 0;
-        d_counters.download(&n, sizeof(n));
+        RoundCounters host{};
+        d_counters.download(&host, sizeof(host));
+        const unsigned int n = host.work_count;
         ++st.rounds;
         if (n == 0) continue;
         st.tested += n;
+        // The last round has no poses left between its own to certify.
+        const bool certify = chunks && stride > 1;
         test_kernel<<<test_blocks, kTestThreads>>>(
-            d_work.as<const uint2>(), n, next, d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
+            d_work.as<const uint2>(), n, rc, d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
             d_others.as<const hd::OtherDesc>(), d_geoms.as<const hd::GeomView>(),
-            d_item_base.as<const unsigned long long>(), opt.eps, opt.eps / 4, d_status.as<uint8_t>(),
-            d_depth.as<double>(), d_clearance.as<double>(), d_first_hit.as<unsigned long long>(), patches);
+            d_item_base.as<const unsigned long long>(), opt.eps, opt.eps / 4, certify, d_status.as<uint8_t>(),
+            d_depth.as<double>(), d_clearance.as<double>(), d_first_hit.as<unsigned long long>(),
+            d_certs.as<unsigned int>());
         CADMATE_CUDA_CHECK_LAUNCH(test_kernel);
         cover_kernel<<<blocks(n, 128), 128>>>(d_work.as<const uint2>(), n, d_clearance.as<const double>(),
                                               d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
                                               d_item_base.as<const unsigned long long>(), d_status.as<uint8_t>());
         CADMATE_CUDA_CHECK_LAUNCH(cover_kernel);
+        d_counters.download(&host, sizeof(host));
+        if (host.cert_count > 0) {
+            certify_kernel<<<certify_blocks, kTestThreads>>>(
+                d_work.as<const uint2>(), d_certs.as<const unsigned int>(), host.cert_count, rc, stride,
+                d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(), d_others.as<const hd::OtherDesc>(),
+                d_geoms.as<const hd::GeomView>(), d_actions.as<const double>(),
+                d_item_base.as<const unsigned long long>(), opt.eps, d_status.as<uint8_t>());
+            CADMATE_CUDA_CHECK_LAUNCH(certify_kernel);
+            d_counters.download(&host, sizeof(host));
+        }
+        st.patches += host.patches;
+        st.shallow_tests += host.shallow_tests;
+        st.chunk_tries += host.chunk_tries;
+        st.chunks_proven += host.chunks_proven;
     }
     CADMATE_CUDA_CHECK(cudaDeviceSynchronize());
     st.sweep_ms = ms_since(t0);

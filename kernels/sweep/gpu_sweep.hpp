@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "sweep/flat_moves.hpp"
+#include "sweep/hd/hd_chunk_certificate.hpp"
 
 namespace cadmate::gpu {
 
@@ -15,6 +16,8 @@ struct GpuSweepStats {
     double upload_ms = 0, integrate_ms = 0, sweep_ms = 0, download_ms = 0;
     uint64_t moves = 0, poses = 0, items = 0, tested = 0, cpu_moves = 0;
     uint64_t geometry_bytes_uploaded = 0, cache_hits = 0, cache_misses = 0;
+    // tested = full pair tests + shallow_tests (items a chunk certificate covers).
+    uint64_t patches = 0, shallow_tests = 0, chunk_tries = 0, chunks_proven = 0;
     int rounds = 0;
 };
 
@@ -29,5 +32,11 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
 // The GPU pose integration alone (for the comparison with integrate_poses_cpu): fills f's
 // pose ranges and returns every checked pose.
 std::vector<hd::PoseDesc> integrate_poses_cuda(FlatMoves& f, double step);
+
+// The GPU's chunk certificates alone (for the comparison with the CPU's,
+// cadmate::surfaces_shallow_over_chunk): one verdict per motion of X against Y, 1 = proven.
+std::vector<uint8_t> chunk_certificates_cuda(const std::shared_ptr<const PartGeometry>& X,
+                                             const std::shared_ptr<const PartGeometry>& Y,
+                                             const std::vector<hd::ChunkMotion>& motions, double eps);
 
 }  // namespace cadmate::gpu
