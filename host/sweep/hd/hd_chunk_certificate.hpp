@@ -172,16 +172,26 @@ CADMATE_HD bool quickly_apart(const V3 p[3], const SweptTri& s, double r) {
 // wholly inside, no proof; a near leaf must pass leaf(node, the nearest triangle of other).
 template <class Ball, class Leaf>
 CADMATE_HD bool walk_near(const GeomView& walked, const GeomView& other, Ball&& ball, Leaf&& leaf) {
-    uint32_t stack[kBvhStack];
+    // Each entry carries its parent's nearest triangle of other: its distance from the node's
+    // point caps the side query (the closest point is no farther), which then prunes from the
+    // start instead of searching the whole of other.
+    uint32_t stack[kBvhStack], near[kBvhStack];
     int sp = 0;
-    stack[sp++] = 0;
+    stack[sp] = 0, near[sp++] = UINT32_MAX;
     while (sp > 0) {
-        const BvhNode& n = walked.nodes[stack[--sp]];
+        --sp;
+        const BvhNode& n = walked.nodes[stack[sp]];
+        const uint32_t parent_hit = near[sp];
         double reach;
         const V3 x = ball(n, &reach);
         Hit hit = closest_point(other, x, reach);
         if (hit.tri == UINT32_MAX) {
-            hit = closest_point(other, x);
+            if (parent_hit != UINT32_MAX) {
+                const double cap = point_triangle_distance(x, vert(other, parent_hit, 0), vert(other, parent_hit, 1),
+                                                           vert(other, parent_hit, 2));
+                hit = closest_point(other, x, cap * (1.0 + 1e-9) + 1e-300);
+            }
+            if (hit.tri == UINT32_MAX) hit = closest_point(other, x);
             if (inside_given_closest(other, x, hit)) return false;  // wholly inside: no proof
             continue;                                                // wholly outside at every s
         }
@@ -190,8 +200,8 @@ CADMATE_HD bool walk_near(const GeomView& walked, const GeomView& other, Ball&& 
             continue;
         }
         if (sp + 2 > kBvhStack) return false;
-        stack[sp++] = n.first;
-        stack[sp++] = n.first + 1;
+        stack[sp] = n.first, near[sp++] = hit.tri;
+        stack[sp] = n.first + 1, near[sp++] = hit.tri;
     }
     return true;
 }
