@@ -12,6 +12,7 @@
 #include <iostream>
 #include <string>
 
+#include "chunk_motions.hpp"
 #include "collision_reference.hpp"
 #include "core/rng.hpp"
 #include "mesh_builders.hpp"
@@ -106,19 +107,10 @@ TEST(ChunkCertificate, ProvenChunksStayShallowUnderBruteForce) {
     for (int i = 0; i < 60; ++i) {
         const int k = i % 2;
         const Scene& sc = scenes[k];
-        Pose start;
-        Action act;
-        const double off = rng.uniform(-1.5, 1.5) * kEps, tilt = rng.uniform(-1, 1) * 0.02;
-        if (k == 0) {
-            start = {off, rng.uniform(-1, 1) * kEps, rng.uniform(-0.1, 0.3), tilt, 0, rng.uniform(-0.5, 0.5)};
-            act = {rng.uniform(-2, 2) * kEps, rng.uniform(-2, 2) * kEps, rng.uniform(-0.4, 0.1),
-                   rng.uniform(-1, 1) * 0.03, rng.uniform(-1, 1) * 0.03, rng.uniform(-0.3, 0.3)};
-        } else {
-            start = {rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), 0.35 + off, tilt, 0, rng.uniform(-1, 1)};
-            act = {rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(-2, 2) * kEps,
-                   rng.uniform(-1, 1) * 0.03, rng.uniform(-1, 1) * 0.03, rng.uniform(-0.5, 0.5)};
-        }
-        const double s0 = rng.uniform(0, 0.5), s1 = s0 + rng.uniform(0.05, 0.5);
+        const chunk_motions::Motion mo = chunk_motions::random_motion(k, rng, kEps);
+        const Pose& start = mo.start;
+        const Action& act = mo.act;
+        const double s0 = mo.s0, s1 = mo.s1;
         if (!certify(sc, *gx[k], *gy[k], start, act, s0, s1)) {
             ++refused;
             continue;

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "chunk_motions.hpp"
 #include "core/rng.hpp"
 #include "data/dataset_io.hpp"
 #include "mesh_builders.hpp"
@@ -199,19 +200,9 @@ TEST(GpuSweep, ChunkCertificatesMatchTheCpuTwin) {
         std::vector<hd::ChunkMotion> motions;
         std::vector<uint8_t> cpu;
         for (int i = 0; i < 48; ++i) {
-            const double off = rng.uniform(-1.5, 1.5) * kEps, tilt = rng.uniform(-1, 1) * 0.02;
-            Pose start;
-            Action act;
-            if (k == 0) {
-                start = {off, rng.uniform(-1, 1) * kEps, rng.uniform(-0.1, 0.3), tilt, 0, rng.uniform(-0.5, 0.5)};
-                act = {rng.uniform(-2, 2) * kEps, rng.uniform(-2, 2) * kEps, rng.uniform(-0.4, 0.1),
-                       rng.uniform(-1, 1) * 0.03, rng.uniform(-1, 1) * 0.03, rng.uniform(-0.3, 0.3)};
-            } else {
-                start = {rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), 0.35 + off, tilt, 0, rng.uniform(-1, 1)};
-                act = {rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(-2, 2) * kEps,
-                       rng.uniform(-1, 1) * 0.03, rng.uniform(-1, 1) * 0.03, rng.uniform(-0.5, 0.5)};
-            }
-            const double s0 = rng.uniform(0, 0.5), s1 = s0 + rng.uniform(0.05, 0.5);
+            const chunk_motions::Motion mo = chunk_motions::random_motion(int(k), rng, kEps);
+            const Pose &start = mo.start, &act = mo.act;
+            const double s0 = mo.s0, s1 = mo.s1;
             const Pose origin{0, 0, 0, 0, 0, 0};
             motions.push_back(chunk_motion(hd::pose_rigid(origin.data()), start.data(), act.data(), s0, s1, gx->radius));
             cpu.push_back(surfaces_shallow_over_chunk(view(*gx), view(*gy), motions.back(), kEps) ? 1 : 0);
