@@ -139,14 +139,7 @@ TEST(ChunkCertificate, DefaultSweepKeepsTheDenseVerdictsOnInsertions) {
     SweepStats chunked;
     int collided = 0;
     for (int i = 0; i < 40; ++i) {
-        ExecutedMove mv;
-        mv.part = 1;
-        mv.start = {rng.uniform(-1, 1) * kEps, rng.uniform(-1, 1) * kEps, 0.5, 0, 0, rng.uniform(-0.3, 0.3)};
-        mv.world = {a.parts[0].initial_pose, mv.start};
-        mv.placed = {1, 0};
-        const double press = i % 4 == 0 ? rng.uniform(1, 4) * kEps : rng.uniform(-0.5, 0.5) * kEps;
-        mv.actions.push_back({press, 0, -0.45, rng.uniform(-1, 1) * 0.01, 0, rng.uniform(-0.2, 0.2)});
-        mv.actions.push_back({0, 0, -0.1, 0, 0, 0});
+        const ExecutedMove mv = chunk_motions::random_insertion(a, i, rng, kEps);
         SweepOptions dense_opt, default_opt;
         dense_opt.dense = true;
         SweepStats sd, sk;

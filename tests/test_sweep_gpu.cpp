@@ -233,16 +233,7 @@ TEST(GpuSweep, InsertionsKeepTheDenseVerdictsUnderChunkCertificates) {
     const auto g = cache.get(a);
     Rng rng(8);
     std::vector<ExecutedMove> moves(40);
-    for (size_t i = 0; i < moves.size(); ++i) {
-        ExecutedMove& mv = moves[i];
-        mv.part = 1;
-        mv.start = {rng.uniform(-1, 1) * kEps, rng.uniform(-1, 1) * kEps, 0.5, 0, 0, rng.uniform(-0.3, 0.3)};
-        mv.world = {a.parts[0].initial_pose, mv.start};
-        mv.placed = {1, 0};
-        const double press = i % 4 == 0 ? rng.uniform(1, 4) * kEps : rng.uniform(-0.5, 0.5) * kEps;
-        mv.actions.push_back({press, 0, -0.45, rng.uniform(-1, 1) * 0.01, 0, rng.uniform(-0.2, 0.2)});
-        mv.actions.push_back({0, 0, -0.1, 0, 0, 0});
-    }
+    for (size_t i = 0; i < moves.size(); ++i) moves[i] = chunk_motions::random_insertion(a, int(i), rng, kEps);
     std::vector<SweepMoveRef> refs;
     for (const ExecutedMove& mv : moves) refs.push_back({&a, g.get(), &mv});
     SweepOptions dense;
