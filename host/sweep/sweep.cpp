@@ -11,8 +11,6 @@ namespace cadmate {
 namespace {
 // Chunk lengths in checked poses: doubled after each proof, halved after each failure.
 constexpr size_t kFirstChunk = 8, kMinChunk = 2, kMaxChunk = 1024;
-// A pair is worth a chunk try when its last clearance skips fewer poses than this.
-constexpr double kChunkBelowSteps = 4.0;
 }  // namespace
 
 double action_displacement_bound(const Action& a, double radius) {
@@ -62,7 +60,7 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
         size_t chunk_len = kFirstChunk;  // poses the next try covers
         size_t retry_at = 0;             // first pose of the action the next try may start at
         // The last full test cleared it in contact or near it (a clearance skipping fewer than
-        // kChunkBelowSteps poses): worth a chunk try.
+        // hd::kChunkBelowSteps poses): worth a chunk try.
         bool near_contact = false;
     };
     std::vector<Other> others;
@@ -115,7 +113,7 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
                 r = hd::test_pair(moving_view, T, o.geom, o.T, tol);
                 ++local.pair_tests;
                 local.patches += r.patches;
-                o.near_contact = !r.collide && r.clearance < kChunkBelowSteps * tol.step;
+                o.near_contact = !r.collide && r.clearance < hd::kChunkBelowSteps * tol.step;
             }
             if (r.collide) {
                 out.collided = true;

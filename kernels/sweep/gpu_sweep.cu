@@ -11,7 +11,7 @@
 //   cover:      one thread per item tested clear: marks the same part's items at poses whose
 //               displacement from it is below the proven clearance (P is 1-Lipschitz)
 //   certify:    persistent threads over the items a full test cleared in or near contact
-//               (clearance < kChunkBelowSteps steps): hd::surfaces_shallow_over_chunk over the
+//               (clearance < hd::kChunkBelowSteps steps): hd::surfaces_shallow_over_chunk over the
 //               poses up to the next one of the round's stride (same action); where it holds,
 //               those items need only the shallow verdict (the CPU sweep's chunk certificates,
 //               sweep/hd/hd_chunk_certificate.hpp)
@@ -39,9 +39,6 @@ constexpr int kTestThreads = 64;
 constexpr unsigned long long kNoHit = ~0ull;
 // kShallow: a chunk certificate covers the item (still to test, with the shallow test only).
 enum : uint8_t { kUnknown = 0, kClear = 1, kHit = 2, kShallow = 3 };
-// A full test clearing with less clearance than this many steps is worth a chunk try (the
-// CPU sweep's threshold).
-constexpr double kChunkBelowSteps = 4.0;
 
 // Device-side counters of one round.
 struct RoundCounters {
@@ -114,7 +111,7 @@ __global__ void __launch_bounds__(kTestThreads) test_kernel(const uint2* work, u
                                      : hd::test_pair(geoms[m.moving_geom], T, geoms[o.geom], o.T, tol);
         my_patches += r.patches;
         my_shallow += shallow;
-        if (chunks && !shallow && !r.collide && r.clearance < kChunkBelowSteps * pd.step)
+        if (chunks && !shallow && !r.collide && r.clearance < hd::kChunkBelowSteps * pd.step)
             certs[atomicAdd(&rc->cert_count, 1u)] = i;
         if (r.collide) {
             depth[item] = r.depth;

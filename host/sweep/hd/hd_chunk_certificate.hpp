@@ -36,6 +36,11 @@ namespace cadmate::hd {
 // rounded depths (exact point-triangle distances, ~1e-15 relative) cannot pass eps there.
 constexpr double kChunkShift = 0.99;
 
+// A pair whose last full test cleared it with less clearance than this many steps (in contact
+// or near it: conservative advancement skips little) is worth a chunk try; the CPU and GPU
+// sweeps use the same threshold.
+constexpr double kChunkBelowSteps = 4.0;
+
 // X over [s0, s1] of one action, in Y's frame.
 struct ChunkMotion {
     M3 R0, R1;  // X-local -> Y-local at s0 and s1
