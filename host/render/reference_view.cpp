@@ -10,24 +10,17 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/embree_device.hpp"
 #include "core/rng.hpp"
 
 namespace cadmate {
 namespace {
-
-RTCDevice embree_device() {
-    // One single-threaded device for the process (creation is expensive; one thread keeps
-    // the build, and so everything downstream, the same on every run).
-    static RTCDevice device = rtcNewDevice("threads=1");
-    return device;
-}
 
 // World-space triangles of every part, one Embree geometry each.
 class WorldScene {
 public:
     WorldScene(const Assembly& a, const std::vector<Pose>& poses) {
         RTCDevice dev = embree_device();
-        if (!dev) throw std::runtime_error("Embree: cannot create a device");
         scene_ = rtcNewScene(dev);
         for (size_t i = 0; i < a.parts.size(); ++i) {
             const Mesh& m = *a.parts[i].mesh;
@@ -49,7 +42,8 @@ public:
             rtcReleaseGeometry(g);
         }
         rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
-        rtcCommitScene(scene_);
+        // Joined on this thread (not Embree's own arena), alone: the same tree on every run.
+        embree_single_threaded([&] { rtcJoinCommitScene(scene_); });
     }
     ~WorldScene() { rtcReleaseScene(scene_); }
     WorldScene(const WorldScene&) = delete;

@@ -6,6 +6,8 @@
 #include <new>
 #include <stdexcept>
 
+#include "core/embree_device.hpp"
+
 namespace cadmate {
 namespace {
 
@@ -70,12 +72,6 @@ void flatten(const TempNode* t, size_t slot, Bvh& out) {
     flatten(t->child[1], left + 1, out);
 }
 
-RTCDevice shared_device() {
-    // One device for the process: creating Embree devices is expensive, building is thread-safe.
-    static RTCDevice device = rtcNewDevice("threads=1");
-    return device;
-}
-
 }  // namespace
 
 Bvh build_bvh(const Mesh& mesh, uint32_t max_leaf_size) {
@@ -116,7 +112,7 @@ Bvh build_bvh(const Mesh& mesh, uint32_t max_leaf_size) {
     }
     set_box(out.nodes[0], root);
 
-    RTCBVH bvh = rtcNewBVH(shared_device());
+    RTCBVH bvh = rtcNewBVH(embree_device());
     RTCBuildArguments args = rtcDefaultBuildArguments();
     args.byteSize = sizeof(args);
     args.buildFlags = RTC_BUILD_FLAG_NONE;
@@ -139,7 +135,8 @@ Bvh build_bvh(const Mesh& mesh, uint32_t max_leaf_size) {
     args.splitPrimitive = nullptr;
     args.buildProgress = nullptr;
     args.userPtr = nullptr;
-    auto* root_node = static_cast<TempNode*>(rtcBuildBVH(&args));
+    TempNode* root_node = nullptr;
+    embree_single_threaded([&] { root_node = static_cast<TempNode*>(rtcBuildBVH(&args)); });
     if (!root_node) {
         rtcReleaseBVH(bvh);
         throw std::runtime_error("Embree BVH build failed");
