@@ -19,6 +19,11 @@
 #include "sweep/part_geometry.hpp"
 #include "test_assemblies.hpp"
 #include "sweep/flat_moves.hpp"
+#include "sweep/move_reuse.hpp"
+#include "sweep/sweep_rollout.hpp"
+#include "data/embedded_default.hpp"
+#include "parse/rollout_reader.hpp"
+#include "execute/execute.hpp"
 #include "synth/random_rollout.hpp"
 #include "synth/synth.hpp"
 #if defined(CADMATE_HAVE_CUDA)
@@ -264,5 +269,54 @@ TEST(GpuSweep, InsertionsKeepTheDenseVerdictsUnderChunkCertificates) {
     }
     EXPECT_GE(collided, 5u);
     EXPECT_LE(collided, 35u);
+#endif
+}
+
+// The GPU batch function sweeps each distinct move once (sweep/move_reuse.hpp) and copies its
+// result to the identical ones: same results as the CPU sweep of every move, same reuse
+// count as the CPU batch function's, the same with reuse off (nothing reused).
+TEST(GpuSweep, BatchFunctionSweepsIdenticalMovesOnce) {
+    SKIP_WITHOUT_GPU();
+#if defined(CADMATE_HAVE_CUDA)
+    Dataset d;
+    d.root = "<test>";
+    d.assemblies = small_synthetic(29, 3);
+    d.reindex();
+    std::vector<const Assembly*> assemblies;
+    std::vector<Execution> executions;
+    const auto lines = rollouts_around_gt(d, 8, 23);
+    for (size_t i = 0; i < lines.size(); ++i) {
+        const RolloutRecord rec = parse_rollout_line(lines[i], i + 1, "<test>");
+        const Assembly* a = d.find(rec.assembly);
+        if (!a) continue;
+        assemblies.push_back(a);
+        executions.push_back(execute_rollout(*a, parse_record(rec)));
+    }
+    std::vector<const Execution*> eptr;
+    for (const Execution& e : executions) eptr.push_back(&e);
+
+    GeometryCache cache;
+    SweepOptions so;
+    SweepTotals cpu_totals;
+    const auto expect = make_cpu_batch_sweep_function(cache, so, &cpu_totals)(assemblies, eptr, {});
+    ASSERT_GT(cpu_totals.reused.load(), 0u);
+    // The CPU batch itself against the plain per-move sweep.
+    for (size_t i = 0; i < executions.size(); ++i)
+        for (size_t m = 0; m < executions[i].moves.size(); ++m)
+            expect_same(sweep_move(*assemblies[i], *cache.get(*assemblies[i]), executions[i].moves[m], so), expect[i][m], i);
+
+    for (bool reuse : {true, false}) {
+        SweepOptions go = so;
+        go.reuse_identical_moves = reuse;
+        SweepTotals totals;
+        const auto got = make_gpu_batch_sweep_function(cache, go, &totals)(assemblies, eptr, {});
+        ASSERT_EQ(got.size(), expect.size());
+        for (size_t i = 0; i < got.size(); ++i) {
+            ASSERT_EQ(got[i].size(), expect[i].size());
+            for (size_t m = 0; m < got[i].size(); ++m) expect_same(expect[i][m], got[i][m], i);
+        }
+        EXPECT_EQ(totals.sweeps.load(), cpu_totals.sweeps.load());
+        EXPECT_EQ(totals.reused.load(), reuse ? cpu_totals.reused.load() : 0u) << "reuse " << reuse;
+    }
 #endif
 }

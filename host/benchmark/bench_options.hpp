@@ -25,6 +25,7 @@ struct BenchOptions {
     std::string dataset, rollouts_file;  // given: benchmark these instead of synthetic inputs
     std::string inputs_out;           // write the synthetic inputs here (then read them back)
     std::string dump_poses;           // sweep: write every dense checked pose and our verdicts
+    bool move_reuse = true;           // reward, sweep: identical moves of a batch swept once
 
     double sweep_step() const { return step > 0 ? step : eps; }
 };

@@ -1,5 +1,3 @@
-#include <oneapi/tbb/parallel_for.h>
-
 #include <chrono>
 
 #include "benchmark/workloads.hpp"
@@ -30,27 +28,18 @@ WorkloadResult sweep_workload(const BenchOptions& o, const BenchInputs& in, cons
     SweepOptions so;
     so.eps = o.eps;
     so.step = o.sweep_step();
+    so.reuse_identical_moves = o.move_reuse;
     std::vector<std::vector<TurnCollision>> last(executions.size());
     // Made once, like a training run's engine: the CPU path caches part geometry in `cache`,
     // the GPU path its uploaded geometry as well.
-    BatchSweepFunction gpu;
-    SweepFunction cpu;
-    if (device.device == Device::Cuda)
-        gpu = make_gpu_batch_sweep_function(cache, so, &totals);
-    else
-        cpu = make_sweep_function(cache, so, &totals);
-    auto run_once = [&] {
-        if (gpu) {
-            last = gpu(assemblies, eptr);
-            return;
-        }
-        tbb::parallel_for(size_t(0), executions.size(), [&](size_t i) { last[i] = cpu(*assemblies[i], executions[i]); });
-    };
+    const BatchSweepFunction sweep = device.device == Device::Cuda ? make_gpu_batch_sweep_function(cache, so, &totals)
+                                                                   : make_cpu_batch_sweep_function(cache, so, &totals);
+    auto run_once = [&] { last = sweep(assemblies, eptr, {}); };
     WorkloadResult r;
     r.unit = "moves";
     r.items = moves;
     r.timing = run_repeats(o.warmup, o.repeats, [&] {
-        totals.poses = totals.checked = totals.pair_tests = totals.patches = totals.sweeps = 0;
+        totals.reset();
         const auto t0 = std::chrono::steady_clock::now();
         run_once();
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -61,7 +50,8 @@ WorkloadResult sweep_workload(const BenchOptions& o, const BenchInputs& in, cons
     r.work = {{"rollouts", executions.size()},
               {"dense_poses", totals.poses.load()},
               {"checked_poses", totals.checked.load()},
-              {"pair_tests", totals.pair_tests.load()}};
+              {"pair_tests", totals.pair_tests.load()},
+              {"moves_reused", totals.reused.load()}};
     r.check = {{"moves_collided", collided}, {"moves_clear", moves - collided}};
     return r;
 }

@@ -84,6 +84,9 @@ Runner add_bench(CLI::App& app) {
     app.add_option("--dataset", o.dataset, "Benchmark this dataset instead of a synthetic one");
     app.add_option("--rollouts-file", o.rollouts_file, "... and these rollouts (default: around its GT)");
     app.add_option("--inputs-out", o.inputs_out, "Write the synthetic inputs as DIR/dataset and DIR/rollouts.jsonl");
+    app.add_option("--move-reuse", o.move_reuse,
+                   "reward, sweep: sweep identical moves of a batch once (true) or each on its own (false)")
+        ->capture_default_str();
     app.add_option("--dump-poses", o.dump_poses, "sweep: write every dense checked pose and our verdicts (JSONL)");
     return [args] { return run_bench(*args); };
 }

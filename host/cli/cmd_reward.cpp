@@ -126,8 +126,11 @@ int run_reward(const RewardArgs& args) {
                  s.mean_collision_free, opt.collisions.on ? "on" : "off", secs > 0 ? double(s.rollouts) / secs : 0.0,
                  opt.threads > 0 ? opt.threads : int(std::thread::hardware_concurrency()), device.detail.c_str());
     if (opt.collisions.on)
-        std::fprintf(stderr, "sweeps: %llu moves, %llu poses on the dense schedule, %llu checked (%.1f%% skipped), %llu pair tests\n",
-                     (unsigned long long)totals.sweeps.load(), (unsigned long long)totals.poses.load(),
+        std::fprintf(stderr,
+                     "sweeps: %llu moves (%llu identical to one already swept), %llu poses on the dense schedule, %llu "
+                     "checked (%.1f%% skipped), %llu pair tests\n",
+                     (unsigned long long)totals.sweeps.load(), (unsigned long long)totals.reused.load(),
+                     (unsigned long long)totals.poses.load(),
                      (unsigned long long)totals.checked.load(),
                      totals.poses ? 100.0 * (1.0 - double(totals.checked) / double(totals.poses)) : 0.0,
                      (unsigned long long)totals.pair_tests.load());

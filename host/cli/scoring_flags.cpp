@@ -14,6 +14,11 @@ void add_scoring_flags(CLI::App& app, ScoringFlags& f) {
     app.add_option("--sweep", f.sweep, "skip (conservative advancement) | dense (every pose)")
         ->check(CLI::IsMember({"skip", "dense"}))
         ->capture_default_str();
+    app.add_option("--move-reuse", f.move_reuse,
+                   "on: a move identical to one already swept in the batch takes its result (same results); off: "
+                   "every move swept")
+        ->check(CLI::IsMember({"on", "off"}))
+        ->capture_default_str();
     app.add_option("--device", f.device, "cpu|cuda|auto")->check(CLI::IsMember({"cpu", "cuda", "auto"}))->capture_default_str();
     app.add_option("--threads", f.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
     add_reward_flags(app, f.reward);
@@ -38,13 +43,15 @@ Scoring make_scoring(const ScoringFlags& f) {
         so.step = opt.collisions.step;
         so.dense = f.sweep == "dense";
         so.collide_with_all = f.collide_with == "all";
+        so.reuse_identical_moves = f.move_reuse == "on";
         if (s.device.device == Device::Cuda) {
             if (so.dense) spdlog::warn("--sweep dense: the GPU engine always proves its skipped poses (same results)");
             opt.batch_sweep = make_gpu_batch_sweep_function(*s.cache, so, s.totals.get());
         } else {
-            opt.sweep = make_sweep_function(*s.cache, so, s.totals.get());
+            opt.batch_sweep = make_cpu_batch_sweep_function(*s.cache, so, s.totals.get());
         }
-        spdlog::info("collisions on: eps {}, step {}, collide with {}, {} sweep", so.eps, so.step, f.collide_with, f.sweep);
+        spdlog::info("collisions on: eps {}, step {}, collide with {}, {} sweep, move reuse {}", so.eps, so.step,
+                     f.collide_with, f.sweep, f.move_reuse);
     } else {
         spdlog::warn("collisions off: collision_free counts executed turns only; the output says \"collisions\": \"off\"");
     }

@@ -19,6 +19,7 @@ struct ScoringFlags {
     std::string collide_with = "placed";
     std::string device = "auto";
     std::string sweep = "skip";
+    std::string move_reuse = "on";
     double eps = 0.01;
     double step = -1;  // default: eps
     int threads = 0;

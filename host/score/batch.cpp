@@ -56,13 +56,16 @@ void score_batch_phased(const Dataset& dataset, const std::vector<RolloutRecord>
             e_in.push_back(&executions[i]);
             which.push_back(i);
         }
-    const std::vector<std::vector<TurnCollision>> swept = opt.batch_sweep(a_in, e_in);
-    std::atomic<size_t> done{0};
+    // Progress counts rollouts whose sweeps are done (the rest of the work is milliseconds);
+    // those that cannot be scored are done from the start.
+    const size_t unscorable = rollouts.size() - which.size();
+    SweepProgress progress;
+    if (opt.progress) progress = [&](size_t swept) { opt.progress(unscorable + swept); };
+    const std::vector<std::vector<TurnCollision>> swept = opt.batch_sweep(a_in, e_in, progress);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, which.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t k = r.begin(); k != r.end(); ++k) finish(*a_in[k], *e_in[k], &swept[k], opt, results[which[k]]);
-        const size_t d = done.fetch_add(r.size()) + r.size();
-        if (opt.progress) opt.progress(d);
     });
+    if (opt.progress) opt.progress(rollouts.size());
 }
 
 }  // namespace
@@ -78,7 +81,7 @@ RolloutResult score_record(const Dataset& dataset, const RolloutRecord& rec, con
         if (opt.sweep) {
             collisions = opt.sweep(*a, ex);
         } else {
-            collisions = opt.batch_sweep({a}, {&ex}).front();
+            collisions = opt.batch_sweep({a}, {&ex}, {}).front();
         }
     }
     finish(*a, ex, &collisions, opt, res);

@@ -14,9 +14,12 @@ namespace cadmate {
 
 // Sweeps every move of an execution; returns one TurnCollision per Execution::moves entry.
 using SweepFunction = std::function<std::vector<TurnCollision>(const Assembly&, const Execution&)>;
-// Sweeps the moves of many executions at once (the GPU path): one vector per execution.
+// Told the number of executions whose moves are all swept so far (thread-safe callee).
+using SweepProgress = std::function<void(size_t executions_swept)>;
+// Sweeps the moves of many executions at once: one vector per execution. The engine's
+// (sweep/sweep_rollout.hpp, CPU and GPU) sweep each distinct move of the batch once.
 using BatchSweepFunction = std::function<std::vector<std::vector<TurnCollision>>(
-    const std::vector<const Assembly*>&, const std::vector<const Execution*>&)>;
+    const std::vector<const Assembly*>&, const std::vector<const Execution*>&, const SweepProgress& progress)>;
 
 struct CollisionSettings {
     bool on = false;
@@ -30,7 +33,7 @@ struct BatchOptions {
     CollisionSettings collisions;
     SweepFunction sweep;                        // required when collisions.on (unless batch_sweep)
     // When set (collisions.on), score_batch parses and executes every rollout first, sweeps
-    // all their moves in one call, then scores: the GPU engine's shape.
+    // all their moves in one call, then scores: the engine's shape on both devices.
     BatchSweepFunction batch_sweep;
     int threads = 0;                            // 0 = all hardware threads
     std::function<void(size_t done)> progress;  // called from worker threads (thread-safe callee)

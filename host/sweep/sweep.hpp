@@ -24,6 +24,9 @@ struct SweepOptions {
     // Skipping sweep only: prove runs of contact poses at once (sweep/chunk_certificate.hpp).
     bool chunk_certificates = true;
     bool collide_with_all = false;  // SPEC 4 option: unplaced parts at their current (initial) poses too
+    // Batch sweeps only (sweep/move_reuse.hpp): a move identical to one already swept in the
+    // batch takes its result instead of a sweep of its own (same results either way).
+    bool reuse_identical_moves = true;
 };
 
 struct SweepStats {

@@ -1,15 +1,51 @@
 #include "sweep/sweep_rollout.hpp"
 
+#include <oneapi/tbb/parallel_for.h>
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <stdexcept>
 
 #include "sweep/flat_moves.hpp"
+#include "sweep/move_reuse.hpp"
 #if defined(CADMATE_HAVE_CUDA)
 #include "kernels/sweep/gpu_sweep.hpp"
 #endif
 
 namespace cadmate {
+
+namespace {
+
+// Every move of the batch, in execution order, and the distinct ones to sweep.
+struct BatchMoves {
+    std::vector<std::shared_ptr<const AssemblyGeometry>> geometry;  // kept alive for the refs
+    std::vector<SweepMoveRef> refs;
+    DistinctMoves distinct;
+};
+
+BatchMoves gather_moves(GeometryCache& cache, const SweepOptions& options, const std::vector<const Assembly*>& assemblies,
+                        const std::vector<const Execution*>& executions) {
+    BatchMoves b;
+    b.geometry.resize(assemblies.size());
+    for (size_t i = 0; i < assemblies.size(); ++i) {
+        b.geometry[i] = cache.get(*assemblies[i]);
+        for (const ExecutedMove& mv : executions[i]->moves) b.refs.push_back({assemblies[i], b.geometry[i].get(), &mv});
+    }
+    b.distinct = distinct_moves(b.refs, options.reuse_identical_moves, options.collide_with_all);
+    return b;
+}
+
+// One vector per execution from the distinct moves' results.
+std::vector<std::vector<TurnCollision>> scatter(const BatchMoves& b, const std::vector<const Execution*>& executions,
+                                                const std::vector<TurnCollision>& swept) {
+    std::vector<std::vector<TurnCollision>> out(executions.size());
+    size_t k = 0;
+    for (size_t i = 0; i < executions.size(); ++i)
+        for (size_t m = 0; m < executions[i]->moves.size(); ++m, ++k) out[i].push_back(swept[b.distinct.of_ref[k]]);
+    return out;
+}
+
+}  // namespace
 
 SweepFunction make_sweep_function(GeometryCache& cache, const SweepOptions& options, SweepTotals* totals) {
     return [&cache, options, totals](const Assembly& a, const Execution& ex) {
@@ -29,27 +65,69 @@ SweepFunction make_sweep_function(GeometryCache& cache, const SweepOptions& opti
     };
 }
 
+BatchSweepFunction make_cpu_batch_sweep_function(GeometryCache& cache, const SweepOptions& options,
+                                                 SweepTotals* totals) {
+    return [&cache, options, totals](const std::vector<const Assembly*>& assemblies,
+                                     const std::vector<const Execution*>& executions, const SweepProgress& progress) {
+        const BatchMoves b = gather_moves(cache, options, assemblies, executions);
+        const size_t n = b.distinct.refs.size();
+        // Executions waiting on each distinct move, and how many distinct moves each waits on.
+        std::vector<std::vector<uint32_t>> waiting(n);
+        std::vector<std::atomic<uint32_t>> left(executions.size());
+        size_t k = 0;
+        for (size_t i = 0; i < executions.size(); ++i) {
+            uint32_t count = 0;
+            for (size_t m = 0; m < executions[i]->moves.size(); ++m, ++k) {
+                auto& w = waiting[b.distinct.of_ref[k]];
+                if (w.empty() || w.back() != i) w.push_back(uint32_t(i)), ++count;
+            }
+            left[i] = count;
+        }
+        std::atomic<size_t> done{0};
+        for (size_t i = 0; i < executions.size(); ++i) done += left[i] == 0;
+        if (progress && done) progress(done);
+
+        std::vector<TurnCollision> swept(n);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t d = r.begin(); d != r.end(); ++d) {
+                const SweepMoveRef& ref = b.distinct.refs[d];
+                SweepStats stats;
+                swept[d] = sweep_move(*ref.assembly, *ref.geometry, *ref.move, options, &stats);
+                if (totals) {
+                    totals->poses += stats.poses;
+                    totals->checked += stats.checked;
+                    totals->pair_tests += stats.pair_tests;
+                    totals->patches += stats.patches;
+                }
+                for (uint32_t e : waiting[d])
+                    if (left[e].fetch_sub(1) == 1) {
+                        const size_t now = done.fetch_add(1) + 1;
+                        if (progress) progress(now);
+                    }
+            }
+        });
+        if (totals) {
+            totals->sweeps += b.refs.size();
+            totals->reused += b.refs.size() - n;
+        }
+        return scatter(b, executions, swept);
+    };
+}
+
 BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const SweepOptions& options,
                                                  SweepTotals* totals) {
 #if defined(CADMATE_HAVE_CUDA)
     return [&cache, options, totals](const std::vector<const Assembly*>& assemblies,
-                                     const std::vector<const Execution*>& executions) {
-        std::vector<std::shared_ptr<const AssemblyGeometry>> geometry(assemblies.size());
-        std::vector<SweepMoveRef> refs;
-        for (size_t i = 0; i < assemblies.size(); ++i) {
-            geometry[i] = cache.get(*assemblies[i]);
-            for (const ExecutedMove& mv : executions[i]->moves) refs.push_back({assemblies[i], geometry[i].get(), &mv});
-        }
+                                     const std::vector<const Execution*>& executions, const SweepProgress& progress) {
+        const BatchMoves b = gather_moves(cache, options, assemblies, executions);
         gpu::GpuSweepStats stats;
-        const std::vector<TurnCollision> flat = gpu::sweep_moves_cuda(refs, options, &stats);
-        std::vector<std::vector<TurnCollision>> out(assemblies.size());
-        size_t k = 0;
-        for (size_t i = 0; i < assemblies.size(); ++i)
-            for (size_t m = 0; m < executions[i]->moves.size(); ++m) out[i].push_back(flat[k++]);
-        spdlog::info("gpu sweep: {} moves, {} dense poses, {} (pose, part) items, {} tested in {} rounds ({} under "
+        const std::vector<TurnCollision> swept = gpu::sweep_moves_cuda(b.distinct.refs, options, &stats);
+        const std::vector<std::vector<TurnCollision>> out = scatter(b, executions, swept);
+        if (progress) progress(executions.size());  // one launch: all at once
+        spdlog::info("gpu sweep: {} moves ({} identical to an earlier one, not swept again), {} dense poses, {} (pose, part) items, {} tested in {} rounds ({} under "
                      "chunk certificates, {}/{} proven) | upload {:.1f} ms ({} geometries new, {} cached), "
                      "integration {:.1f} ms, sweep {:.1f} ms, results {:.1f} ms{}",
-                     stats.moves, stats.poses, stats.items, stats.tested, stats.rounds, stats.shallow_tests,
+                     b.refs.size(), b.refs.size() - b.distinct.refs.size(), stats.poses, stats.items, stats.tested, stats.rounds, stats.shallow_tests,
                      stats.chunks_proven, stats.chunk_tries, stats.upload_ms,
                      stats.cache_misses, stats.cache_hits, stats.integrate_ms, stats.sweep_ms, stats.download_ms,
                      stats.cpu_moves ? fmt::format(" ({} over-long moves on the CPU)", stats.cpu_moves) : "");
@@ -57,7 +135,8 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
             totals->poses += stats.poses;
             totals->checked += stats.tested;  // (pose, part) items tested
             totals->pair_tests += stats.tested - stats.shallow_tests;
-            totals->sweeps += refs.size();
+            totals->sweeps += b.refs.size();
+            totals->reused += b.refs.size() - b.distinct.refs.size();
         }
         return out;
     };

@@ -1,5 +1,6 @@
-// Glue between the batch scorer and the sweeps: a SweepFunction that sweeps every move of
-// an execution with geometry from a shared cache, and totals the work for the summary.
+// Glue between the batch scorer and the sweeps: functions that sweep the moves of executions
+// with geometry from a shared cache, and total the work for the summary. The batch functions
+// (the engine's, CPU and GPU) sweep each distinct move of a batch once (move_reuse.hpp).
 #pragma once
 
 #include <atomic>
@@ -11,11 +12,24 @@
 namespace cadmate {
 
 struct SweepTotals {
-    std::atomic<uint64_t> poses{0}, checked{0}, pair_tests{0}, patches{0}, sweeps{0};
+    // sweeps: moves scored; reused: those of them that took an identical move's result
+    // (SweepOptions::reuse_identical_moves), whose work the other counters do not repeat.
+    std::atomic<uint64_t> poses{0}, checked{0}, pair_tests{0}, patches{0}, sweeps{0}, reused{0};
+    void reset() {
+        for (auto* c : {&poses, &checked, &pair_tests, &patches, &sweeps, &reused}) *c = 0;
+    }
 };
 
-// The returned function is thread-safe; `cache` and `totals` must outlive it.
+// One execution's moves, each swept (no reuse): the reference the batch functions are
+// tested against. The returned functions are thread-safe; `cache` and `totals` must outlive
+// them.
 SweepFunction make_sweep_function(GeometryCache& cache, const SweepOptions& options, SweepTotals* totals);
+
+// The CPU engine: the batch's distinct moves in parallel over the cores, one move a task
+// (a rollout's moves spread over threads; a slow move holds one thread, not a rollout's
+// worth), progress reported as executions complete.
+BatchSweepFunction make_cpu_batch_sweep_function(GeometryCache& cache, const SweepOptions& options,
+                                                 SweepTotals* totals);
 
 // The GPU engine: every move of the batch in one call (builds with CUDA only; throws
 // std::runtime_error elsewhere). Same results as make_sweep_function's.
