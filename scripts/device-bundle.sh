@@ -84,6 +84,12 @@ mkdir -p "$OUTDIR"
 tar -C "$stage" -cf - . | xz -T"$JOBS" "$XZ_LEVEL" > "$OUTDIR/bundle.tar.xz"
 size=$(stat -c %s "$OUTDIR/bundle.tar.xz")
 cp "$stage/MANIFEST" "$OUTDIR/MANIFEST"
+# The real data (../shared/data/real) for the GPU tests and the sweep stage, which
+# device-check.sh unpacks from .device/real.tar.xz: packed with the plain bundle.
+if [ "$OUTDIR" = .device ] && [ -d ../shared/data/real ]; then
+  tar -C ../shared/data/real -cf - . | xz -T"$JOBS" -6 > "$OUTDIR/real.tar.xz"
+  echo "device-bundle: $OUTDIR/real.tar.xz $(( $(stat -c %s "$OUTDIR/real.tar.xz") / 1024 / 1024 )) MiB"
+fi
 echo "device-bundle: $OUTDIR/bundle.tar.xz $((size / 1024 / 1024)) MiB ($size bytes):"
 cat "$stage/MANIFEST"
 if [ "$size" -gt $((LIMIT_MIB * 1024 * 1024)) ]; then
