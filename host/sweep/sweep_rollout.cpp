@@ -55,10 +55,7 @@ SweepFunction make_sweep_function(GeometryCache& cache, const SweepOptions& opti
         SweepStats stats;
         for (const ExecutedMove& mv : ex.moves) out.push_back(sweep_move(a, *geometry, mv, options, &stats));
         if (totals) {
-            totals->poses += stats.poses;
-            totals->checked += stats.checked;
-            totals->pair_tests += stats.pair_tests;
-            totals->patches += stats.patches;
+            totals->add_work(stats);
             totals->sweeps += ex.moves.size();
         }
         return out;
@@ -71,17 +68,14 @@ BatchSweepFunction make_cpu_batch_sweep_function(GeometryCache& cache, const Swe
                                      const std::vector<const Execution*>& executions, const SweepProgress& progress) {
         const BatchMoves b = gather_moves(cache, options, assemblies, executions);
         const size_t n = b.distinct.refs.size();
-        // Executions waiting on each distinct move, and how many distinct moves each waits on.
+        // Per distinct move, the execution of each move that takes its result; per execution,
+        // its moves not yet swept.
         std::vector<std::vector<uint32_t>> waiting(n);
         std::vector<std::atomic<uint32_t>> left(executions.size());
         size_t k = 0;
         for (size_t i = 0; i < executions.size(); ++i) {
-            uint32_t count = 0;
-            for (size_t m = 0; m < executions[i]->moves.size(); ++m, ++k) {
-                auto& w = waiting[b.distinct.of_ref[k]];
-                if (w.empty() || w.back() != i) w.push_back(uint32_t(i)), ++count;
-            }
-            left[i] = count;
+            left[i] = uint32_t(executions[i]->moves.size());
+            for (size_t m = 0; m < executions[i]->moves.size(); ++m, ++k) waiting[b.distinct.of_ref[k]].push_back(uint32_t(i));
         }
         std::atomic<size_t> done{0};
         for (size_t i = 0; i < executions.size(); ++i) done += left[i] == 0;
@@ -93,12 +87,7 @@ BatchSweepFunction make_cpu_batch_sweep_function(GeometryCache& cache, const Swe
                 const SweepMoveRef& ref = b.distinct.refs[d];
                 SweepStats stats;
                 swept[d] = sweep_move(*ref.assembly, *ref.geometry, *ref.move, options, &stats);
-                if (totals) {
-                    totals->poses += stats.poses;
-                    totals->checked += stats.checked;
-                    totals->pair_tests += stats.pair_tests;
-                    totals->patches += stats.patches;
-                }
+                if (totals) totals->add_work(stats);
                 for (uint32_t e : waiting[d])
                     if (left[e].fetch_sub(1) == 1) {
                         const size_t now = done.fetch_add(1) + 1;
@@ -124,11 +113,12 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
         const std::vector<TurnCollision> swept = gpu::sweep_moves_cuda(b.distinct.refs, options, &stats);
         const std::vector<std::vector<TurnCollision>> out = scatter(b, executions, swept);
         if (progress) progress(executions.size());  // one launch: all at once
-        spdlog::info("gpu sweep: {} moves ({} identical to an earlier one, not swept again), {} dense poses, {} (pose, part) items, {} tested in {} rounds ({} under "
-                     "chunk certificates, {}/{} proven) | upload {:.1f} ms ({} geometries new, {} cached), "
-                     "integration {:.1f} ms, sweep {:.1f} ms, results {:.1f} ms{}",
-                     b.refs.size(), b.refs.size() - b.distinct.refs.size(), stats.poses, stats.items, stats.tested, stats.rounds, stats.shallow_tests,
-                     stats.chunks_proven, stats.chunk_tries, stats.upload_ms,
+        spdlog::info("gpu sweep: {} moves ({} identical to an earlier one, not swept again), {} dense poses, "
+                     "{} (pose, part) items, {} tested in {} rounds ({} under chunk certificates, {}/{} proven) | "
+                     "upload {:.1f} ms ({} geometries new, {} cached), integration {:.1f} ms, sweep {:.1f} ms, "
+                     "results {:.1f} ms{}",
+                     b.refs.size(), b.refs.size() - b.distinct.refs.size(), stats.poses, stats.items, stats.tested,
+                     stats.rounds, stats.shallow_tests, stats.chunks_proven, stats.chunk_tries, stats.upload_ms,
                      stats.cache_misses, stats.cache_hits, stats.integrate_ms, stats.sweep_ms, stats.download_ms,
                      stats.cpu_moves ? fmt::format(" ({} over-long moves on the CPU)", stats.cpu_moves) : "");
         if (totals) {

@@ -18,6 +18,13 @@ struct SweepTotals {
     void reset() {
         for (auto* c : {&poses, &checked, &pair_tests, &patches, &sweeps, &reused}) *c = 0;
     }
+    // The work of sweeps done (one or many moves' SweepStats).
+    void add_work(const SweepStats& s) {
+        poses += s.poses;
+        checked += s.checked;
+        pair_tests += s.pair_tests;
+        patches += s.patches;
+    }
 };
 
 // One execution's moves, each swept (no reuse): the reference the batch functions are
