@@ -8,6 +8,7 @@
 #   stages: env tests sanitize bench eval sweep reward (= all), cputests (the whole suite; not in all),
 #   model (issue 8: bench_qwen3_gpu + transformers' generate; LM_SHAPE/LM_PROMPT/LM_NEW/LM_PROMPTS/
 #   LM_SAMPLES, LM_TIMEOUT/HF_TIMEOUT), vision (issue 11: bench_vision_gpu, VIS_TIMEOUT), benchgpu (issue 6: `cadmate bench` GPU and 16-core rows),
+#   throughput (issue 5: 4096-rollout reward bench on the GPU, reuse on/off, and the CPU; TP_*),
 #   rollout4b (issue 11: vision-mode `cadmate rollout` at Qwen3-VL-4B's shape, random weights;
 #   needs BUNDLE=.device-render, which also holds cadmate_tests and the model benches, so one call
 #   can run `env tests rollout4b vision`; RO_* sizes below)
@@ -361,6 +362,49 @@ except Exception as e:
 print(json.dumps(fig))
 PY
   rm -rf "$W"
+}
+
+# Issue 5's throughput: `cadmate bench --workload reward` of 10-part synthetic assemblies,
+# ~2k triangles a part, rollouts around the GT, on the GPU with identical moves swept once and
+# without, then the CPU's cores on TP_CPU_ROLLOUTS of the same kind. Sizes grow (TP_SIZES) while
+# the last GPU run took under TP_GROW_S seconds, so a slow sweep cannot eat the call. The GPU
+# log line (info level) gives the split: upload, integration, sweep, results.
+stage_throughput() {
+  local J="$OUT/throughput.jsonl" base="--parts 10-10 --triangles 2000 --seed 1 --eps 0.01"
+  : > "$J"
+  local n last_ok=""
+  for n in ${TP_SIZES:-256 1024 4096}; do
+    for reuse in true false; do
+      say "--- cadmate bench --workload reward --rollouts $n --device cuda --move-reuse $reuse"
+      local t0=$(date +%s)
+      timeout "${TP_TIMEOUT:-120}" "$BIN/cadmate" --log-level info bench --workload reward --rollouts "$n" $base \
+        --repeats 2 --warmup 0 --device cuda --move-reuse "$reuse" > "$OUT/tp.json" 2> "$OUT/tp.err"
+      local rc=$?
+      grep -E "gpu sweep|sweeps:" "$OUT/tp.err" | tail -4 | tee -a "$LOG"
+      say "--- exit $rc after $(( $(date +%s) - t0 )) s"
+      [ $rc -eq 0 ] || { STATUS=1; cat "$OUT/tp.err" >> "$LOG"; break 2; }
+      /usr/bin/env python3 - "$OUT/tp.json" "$OUT/tp.err" "$n" "$reuse" >> "$J" <<'PY'
+import json, re, sys
+b = json.loads(open(sys.argv[1]).read().strip().splitlines()[-1])
+b["gpu_log"] = [l.strip() for l in open(sys.argv[2], errors="replace") if "upload" in l][-2:]
+b["tp_rollouts"], b["tp_move_reuse"] = int(sys.argv[3]), sys.argv[4]
+print(json.dumps(b))
+PY
+      tail -1 "$J" | cut -c1-700 | tee -a "$LOG"
+      [ $(( $(date +%s) - t0 )) -lt "${TP_GROW_S:-25}" ] || break 2
+    done
+  done
+  rm -f "$OUT/tp.json" "$OUT/tp.err"
+  local c=${TP_CPU_ROLLOUTS:-256}
+  say "--- cadmate bench --workload reward --rollouts $c --device cpu (all cores)"
+  timeout "${TP_CPU_TIMEOUT:-150}" "$BIN/cadmate" --log-level warn bench --workload reward --rollouts "$c" $base \
+    --repeats 1 --warmup 0 --device cpu >> "$J" 2>> "$LOG" || STATUS=1
+  tail -1 "$J" | cut -c1-700 | tee -a "$LOG"
+  python3 - "$J" >> "$FIG_LINES" <<'PY'
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip().startswith("{")]
+print(json.dumps({"throughput": rows}))
+PY
 }
 
 stages=("$@")
