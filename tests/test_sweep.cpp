@@ -7,9 +7,11 @@
 #include <cmath>
 #include <iostream>
 #include <string>
+#include <thread>
 
 #include "core/rng.hpp"
 #include "mesh_builders.hpp"
+#include "sweep/part_geometry.hpp"
 #include "sweep/sweep.hpp"
 
 using namespace cadmate;
@@ -283,4 +285,52 @@ TEST(Sweep, SkippingChecksFewerPosesOnALongMoveFarFromEverything) {
     EXPECT_EQ(sk.poses, sd.poses);
     EXPECT_LT(sk.checked, sd.checked / 2) << "default checked " << sk.checked << " of " << sd.poses;
     EXPECT_LT(sk.pair_tests, sd.pair_tests);
+}
+
+// The cache builds an assembly's distinct meshes in parallel and is asked from many threads
+// at once (a batch's assemblies in parallel, a server's requests): every geometry must be the
+// one a plain serial build gives, parts sharing a mesh must share it, and an assembly asked
+// for twice must come back as the same object.
+TEST(Sweep, GeometryCacheBuildsInParallelAsASerialBuildWould) {
+    const auto shared_peg = std::make_shared<const Mesh>(cylinder(0.2, 1.0, 24, Polygon::Inscribed));
+    std::vector<Assembly> assemblies;
+    for (int k = 0; k < 6; ++k) {
+        std::vector<Part> parts;
+        parts.push_back(make_part("plate", plate_with_hole(2.0 + 0.1 * k, 0.2, 0.25, 8 * (1 + k % 3)), Pose{}));
+        parts.push_back(make_part("box", box(1.0, 0.5 + 0.1 * k, 0.3), Pose{}));
+        Part a = make_part("peg_a", Mesh{}, Pose{}), b = make_part("peg_b", Mesh{}, Pose{});
+        a.mesh = b.mesh = shared_peg;  // two parts, one mesh
+        parts.push_back(a);
+        parts.push_back(b);
+        parts.push_back(make_part("tube", tube(0.5, 0.3, 0.8, 12 + 2 * k), Pose{}));
+        assemblies.push_back(make_assembly("a" + std::to_string(k), std::move(parts)));
+    }
+    GeometryCache cache;
+    std::vector<std::shared_ptr<const AssemblyGeometry>> got(3 * assemblies.size());
+    {
+        std::vector<std::thread> threads;
+        for (size_t i = 0; i < got.size(); ++i)
+            threads.emplace_back([&, i] { got[i] = cache.get(assemblies[i % assemblies.size()]); });
+        for (auto& t : threads) t.join();
+    }
+    for (size_t i = 0; i < got.size(); ++i) {
+        const Assembly& a = assemblies[i % assemblies.size()];
+        ASSERT_TRUE(got[i]);
+        EXPECT_EQ(got[i], got[i % assemblies.size()]) << "one object per assembly id";
+        ASSERT_EQ(got[i]->size(), a.parts.size());
+        EXPECT_EQ((*got[i])[2], (*got[i])[3]) << "parts sharing a mesh share its geometry";
+        for (size_t p = 0; p < a.parts.size(); ++p) {
+            const auto serial = build_part_geometry(*a.parts[p].mesh);
+            const PartGeometry& g = *(*got[i])[p];
+            EXPECT_EQ(g.closed, serial->closed) << a.id << " part " << p;
+            EXPECT_EQ(g.radius, serial->radius);
+            ASSERT_EQ(g.bvh.nodes.size(), serial->bvh.nodes.size());
+            EXPECT_EQ(g.bvh.prims, serial->bvh.prims);
+            ASSERT_EQ(g.deep.size(), serial->deep.size());
+            for (size_t d = 0; d < g.deep.size(); ++d) {
+                EXPECT_EQ(g.deep[d].p, serial->deep[d].p);
+                EXPECT_EQ(g.deep[d].depth, serial->deep[d].depth);
+            }
+        }
+    }
 }

@@ -1,6 +1,10 @@
 #include "sweep/sweep.hpp"
 
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
+
 #include <cmath>
+#include <unordered_map>
 
 #include "sweep/chunk_certificate.hpp"
 #include "sweep/hd/hd_pair_test.hpp"
@@ -26,17 +30,20 @@ std::shared_ptr<const AssemblyGeometry> GeometryCache::get(const Assembly& a) {
         e = slot;
     }
     std::call_once(e->once, [&] {
+        // Parts sharing a mesh share its geometry; the distinct meshes build in parallel
+        // (tens of ms each at 2k triangles: the inside-ness self-check's winding numbers).
+        // Isolated: a thread waiting here must not pick up an outer task that asks this
+        // cache for the same assembly (a recursive call_once would deadlock).
+        std::vector<const Mesh*> meshes;
+        std::unordered_map<const Mesh*, size_t> slot_of;
+        for (const Part& p : a.parts)
+            if (p.mesh && slot_of.emplace(p.mesh.get(), meshes.size()).second) meshes.push_back(p.mesh.get());
+        std::vector<std::shared_ptr<const PartGeometry>> built(meshes.size());
+        tbb::this_task_arena::isolate([&] {
+            tbb::parallel_for(size_t(0), meshes.size(), [&](size_t i) { built[i] = build_part_geometry(*meshes[i]); });
+        });
         auto g = std::make_shared<AssemblyGeometry>();
-        std::unordered_map<const Mesh*, std::shared_ptr<const PartGeometry>> shared;  // parts sharing a mesh
-        for (const Part& p : a.parts) {
-            if (!p.mesh) {
-                g->push_back(nullptr);
-                continue;
-            }
-            auto& s = shared[p.mesh.get()];
-            if (!s) s = build_part_geometry(*p.mesh);
-            g->push_back(s);
-        }
+        for (const Part& p : a.parts) g->push_back(p.mesh ? built[slot_of.at(p.mesh.get())] : nullptr);
         e->geometry = std::move(g);
     });
     return e->geometry;

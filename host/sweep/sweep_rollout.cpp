@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <atomic>
+#include <unordered_map>
 #include <stdexcept>
 
 #include "sweep/flat_moves.hpp"
@@ -27,8 +28,16 @@ BatchMoves gather_moves(GeometryCache& cache, const SweepOptions& options, const
                         const std::vector<const Execution*>& executions) {
     BatchMoves b;
     b.geometry.resize(assemblies.size());
+    // A batch's new assemblies build in parallel (G rollouts share one: ask once per
+    // assembly object, then look the rest up).
+    std::vector<const Assembly*> unique;
+    std::unordered_map<const Assembly*, size_t> first;
+    for (const Assembly* a : assemblies)
+        if (first.emplace(a, unique.size()).second) unique.push_back(a);
+    std::vector<std::shared_ptr<const AssemblyGeometry>> got(unique.size());
+    tbb::parallel_for(size_t(0), unique.size(), [&](size_t u) { got[u] = cache.get(*unique[u]); });
     for (size_t i = 0; i < assemblies.size(); ++i) {
-        b.geometry[i] = cache.get(*assemblies[i]);
+        b.geometry[i] = got[first.at(assemblies[i])];
         for (const ExecutedMove& mv : executions[i]->moves) b.refs.push_back({assemblies[i], b.geometry[i].get(), &mv});
     }
     b.distinct = distinct_moves(b.refs, options.reuse_identical_moves, options.collide_with_all);
