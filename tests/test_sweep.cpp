@@ -334,3 +334,25 @@ TEST(Sweep, GeometryCacheBuildsInParallelAsASerialBuildWould) {
         }
     }
 }
+
+// The batch scheduler's cost estimate counts what a dense sweep of a clear move visits: every
+// dense pose once per checked part (the pair tests of SweepStats).
+TEST(Sweep, CostEstimateIsTheDenseSweepsPoseTimesPartCount) {
+    const Assembly a = make_assembly("sweep-cost", {make_part("Part_0", plate_with_hole(2, 0.4, 0.3, 40), {0, 0, 0, 0, 0, 0}),
+                                                    make_part("Part_1", box(0.3, 0.3, 1.2), {0.6, 0.6, 0.8, 0, 0, 0}),
+                                                    make_part("Part_2", cube(0.4), {-4, 0, 4, 0, 0, 0}),
+                                                    make_part("Part_3", cube(0.2), {4, 4, 4, 0, 0, 0})});
+    GeometryCache cache;
+    const auto g = cache.get(a);
+    const std::vector<std::vector<Action>> moves = {
+        {{8, 0, 0, 0, 0, 0}}, {{0, 0, 2, 0, 0, 0}, {0, 0, 0, 0, 0, 90}}, {{-1, 0, 0, 0, 0, 0}, {0, 3, 0, 0, 0, 0}, {0, 0, 0, 45, 0, 0}}};
+    for (const auto& actions : moves)
+        for (const std::vector<char>& placed : {std::vector<char>{1, 1, 0, 0}, std::vector<char>{1, 0, 0, 1}, std::vector<char>{1, 1, 0, 1}})
+            for (bool all : {false, true}) {
+                const ExecutedMove mv = make_move(a, 2, actions, placed);
+                SweepStats st;
+                ASSERT_FALSE(sweep_move(a, *g, mv, options(true, all), &st).collided);
+                EXPECT_EQ(sweep_cost_estimate(a, *g, mv, options(true, all)), double(st.pair_tests))
+                    << actions.size() << " actions, all " << all;
+            }
+}

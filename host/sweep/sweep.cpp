@@ -49,6 +49,18 @@ std::shared_ptr<const AssemblyGeometry> GeometryCache::get(const Assembly& a) {
     return e->geometry;
 }
 
+double sweep_cost_estimate(const Assembly& a, const AssemblyGeometry& g, const ExecutedMove& mv,
+                           const SweepOptions& opt) {
+    const PartGeometry* moving = g[mv.part].get();
+    if (!moving) return 0;
+    double others = 0;
+    for (size_t j = 0; j < a.parts.size(); ++j)
+        if (int(j) != mv.part && g[j] && (opt.collide_with_all || mv.placed[j])) others += 1;
+    double poses = 1;
+    for (const Action& act : mv.actions) poses += hd::action_steps(action_displacement_bound(act, moving->radius), opt.step);
+    return poses * others;
+}
+
 TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const ExecutedMove& mv, const SweepOptions& opt,
                          SweepStats* stats) {
     TurnCollision out;

@@ -67,6 +67,11 @@ private:
 TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const ExecutedMove& move,
                          const SweepOptions& opt, SweepStats* stats = nullptr);
 
+// A move's work for scheduling: its dense poses times the parts it is checked against (what
+// sweep_move loops over; contacts make the true cost vary around it).
+double sweep_cost_estimate(const Assembly& a, const AssemblyGeometry& g, const ExecutedMove& move,
+                           const SweepOptions& opt);
+
 // Largest displacement of any point of a part with bounding radius `radius` along action
 // `a` (for s in [0, 1]): |dt| + (|drx| + |dry| + |drz|) * radius.
 double action_displacement_bound(const Action& a, double radius);

@@ -1,9 +1,12 @@
 #include "sweep/sweep_rollout.hpp"
 
 #include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
+#include <numeric>
 #include <unordered_map>
 #include <stdexcept>
 
@@ -90,9 +93,22 @@ BatchSweepFunction make_cpu_batch_sweep_function(GeometryCache& cache, const Swe
         for (size_t i = 0; i < executions.size(); ++i) done += left[i] == 0;
         if (progress && done) progress(done);
 
+        // Longest first from one queue: a long move taken last would set the batch's tail
+        // (greedy longest-processing-time; the result does not depend on the order).
+        std::vector<double> cost(n);
+        for (size_t d = 0; d < n; ++d) {
+            const SweepMoveRef& ref = b.distinct.refs[d];
+            cost[d] = sweep_cost_estimate(*ref.assembly, *ref.geometry, *ref.move, options);
+        }
+        std::vector<size_t> order(n);
+        std::iota(order.begin(), order.end(), size_t(0));
+        std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return cost[x] > cost[y]; });
+        std::atomic<size_t> next{0};
         std::vector<TurnCollision> swept(n);
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t d = r.begin(); d != r.end(); ++d) {
+        const size_t workers = std::min<size_t>(n, size_t(tbb::this_task_arena::max_concurrency()));
+        tbb::parallel_for(size_t(0), workers, [&](size_t) {
+            for (size_t q; (q = next.fetch_add(1)) < n;) {
+                const size_t d = order[q];
                 const SweepMoveRef& ref = b.distinct.refs[d];
                 SweepStats stats;
                 swept[d] = sweep_move(*ref.assembly, *ref.geometry, *ref.move, options, &stats);
