@@ -13,6 +13,8 @@
 #                                       # cadmate_tests and the model benches, into .device-render/ (carry
 #                                       # that instead: the two bundles do not fit one call together),
 #                                       # for vision-mode `cadmate rollout` and the VL GPU tests in one call
+#                                       # (and sweep_gpu_check: the sweep stage's synthetic parity; the real
+#                                       # data does not fit beside it)
 # In the rendering bundle libicudata (31 MB, 7.5 MB packed) is replaced by a stub holding only
 # its one symbol: LLVM needs libxml2, which needs ICU's common library, which needs the data
 # library to load; llvmpipe never converts text, so the data are never read (checked here:
@@ -24,7 +26,7 @@ JOBS=${JOBS:-2}
 RENDER=${RENDER:-0}
 if [ "$RENDER" = 1 ]; then
   B=build-device-render OUTDIR=.device-render RENDER_FLAG=ON XZ_LEVEL=-9 LIMIT_MIB=56
-  TARGETS=${TARGETS:-cadmate cadmate_tests bench_qwen3_gpu bench_vision_gpu bench_chamfer_gpu}
+  TARGETS=${TARGETS:-cadmate cadmate_tests bench_qwen3_gpu bench_vision_gpu bench_chamfer_gpu sweep_gpu_check}
 else
   B=build-device OUTDIR=.device RENDER_FLAG=OFF XZ_LEVEL=-6 LIMIT_MIB=48
 fi
@@ -48,7 +50,7 @@ trap 'rm -rf "$stage"' EXIT
 mkdir -p "$stage/bin" "$stage/lib/compat"
 bins=("$B/cadmate")
 if [ "$RENDER" = 1 ]; then
-  for f in "$B"/cadmate_tests "$B"/bench_qwen3_gpu "$B"/bench_vision_gpu "$B"/bench_chamfer_gpu; do
+  for f in "$B"/cadmate_tests "$B"/bench_qwen3_gpu "$B"/bench_vision_gpu "$B"/bench_chamfer_gpu "$B"/sweep_gpu_check; do
     [ -x "$f" ] && [ -f "$f" ] && bins+=("$f")
   done
 else

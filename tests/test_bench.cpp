@@ -179,6 +179,20 @@ TEST(BenchCli, JsonShapeMedianAndUnits) {
             EXPECT_EQ(j["timing"]["unit"], "rollouts");
             EXPECT_EQ(j["timing"]["items"], 8);
             EXPECT_EQ(j["check"]["scored"], 8);
+            // The last run's phases: parts of it, none negative, the sweep's geometry inside
+            // the sweep (the CPU has no GPU parts).
+            const json& sp = j["split"];
+            const double total = runs.back();  // the largest run bounds the last one
+            double sum = 0;
+            for (const char* k : {"parse_execute_s", "sweep_s", "score_s"}) {
+                ASSERT_TRUE(sp.contains(k)) << k;
+                EXPECT_GE(sp[k].get<double>(), 0.0) << k;
+                sum += sp[k].get<double>();
+            }
+            EXPECT_LE(sum, total + 1e-9);
+            EXPECT_GT(sp["sweep_s"].get<double>(), 0.0);
+            EXPECT_LE(sp["geometry_s"].get<double>(), sp["sweep_s"].get<double>());
+            EXPECT_FALSE(sp.contains("gpu_sweep_s"));
         } else if (w == "sweep") {
             EXPECT_EQ(j["timing"]["unit"], "moves");
             EXPECT_EQ(j["check"]["moves_collided"].get<size_t>() + j["check"]["moves_clear"].get<size_t>(),

@@ -41,6 +41,7 @@ nlohmann::ordered_json bench_json(const BenchOptions& o, const BenchInputs& in, 
                    {"ms_per_item", r.items ? 1e3 * med / double(r.items) : 0.0}};
     j["work"] = r.work;
     j["check"] = r.check;
+    if (!r.split.is_null()) j["split"] = r.split;
     return j;
 }
 
@@ -67,6 +68,9 @@ void print_bench_table(std::FILE* out, const nlohmann::ordered_json& j) {
         if (s.size() > 100) s = s.substr(0, 97) + "...";
         std::fprintf(out, "  check %-18s %s\n", k.c_str(), s.c_str());
     }
+    if (j.contains("split"))
+        for (const auto& [k, v] : j["split"].items())
+            std::fprintf(out, "  split %-18s %.4f s\n", k.c_str(), v.get<double>());
 }
 
 }  // namespace cadmate::bench

@@ -26,6 +26,7 @@ struct WorkloadResult {
     Timing timing;
     nlohmann::ordered_json work;        // counters of one run (poses, pair tests, points)
     nlohmann::ordered_json check;       // what the run computed, to compare devices and tools
+    nlohmann::ordered_json split;       // where the last run's time went (seconds), when known
 };
 
 WorkloadResult reward_workload(const BenchOptions& o, const BenchInputs& in, const DeviceChoice& device);

@@ -1,5 +1,7 @@
 #include "score/batch.hpp"
 
+#include <chrono>
+
 #include <oneapi/tbb/global_control.h>
 #include <oneapi/tbb/parallel_for.h>
 
@@ -39,6 +41,9 @@ void finish(const Assembly& a, const Execution& ex, const std::vector<TurnCollis
 // parse + execute everything, one batched sweep, then score (BatchOptions::batch_sweep).
 void score_batch_phased(const Dataset& dataset, const std::vector<RolloutRecord>& rollouts, const BatchOptions& opt,
                         std::vector<RolloutResult>& results) {
+    using clock = std::chrono::steady_clock;
+    const auto seconds = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
+    const auto t0 = clock::now();
     std::vector<const Assembly*> assemblies(rollouts.size(), nullptr);
     std::vector<Execution> executions(rollouts.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, rollouts.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
@@ -61,11 +66,18 @@ void score_batch_phased(const Dataset& dataset, const std::vector<RolloutRecord>
     const size_t unscorable = rollouts.size() - which.size();
     SweepProgress progress;
     if (opt.progress) progress = [&](size_t swept) { opt.progress(unscorable + swept); };
+    const auto t1 = clock::now();
     const std::vector<std::vector<TurnCollision>> swept = opt.batch_sweep(a_in, e_in, progress);
+    const auto t2 = clock::now();
     tbb::parallel_for(tbb::blocked_range<size_t>(0, which.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t k = r.begin(); k != r.end(); ++k) finish(*a_in[k], *e_in[k], &swept[k], opt, results[which[k]]);
     });
     if (opt.progress) opt.progress(rollouts.size());
+    if (opt.timings) {
+        opt.timings->parse_execute_s = seconds(t0, t1);
+        opt.timings->sweep_s = seconds(t1, t2);
+        opt.timings->score_s = seconds(t2, clock::now());  // the advantages are added by the caller
+    }
 }
 
 }  // namespace
@@ -116,8 +128,11 @@ std::vector<RolloutResult> score_batch(const Dataset& dataset, const std::vector
         rewards[i] = results[i].score.reward;
         valid[i] = results[i].ok;
     }
+    const auto t_adv = std::chrono::steady_clock::now();
     const auto adv = batch_advantages(groups, rewards, valid, opt.config);
     for (size_t i = 0; i < results.size(); ++i) results[i].advantage = adv[i];
+    if (opt.timings && opt.collisions.on && opt.batch_sweep)
+        opt.timings->score_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_adv).count();
     return results;
 }
 

@@ -28,6 +28,13 @@ struct CollisionSettings {
     std::string collide_with = "placed";  // "placed" | "all"
 };
 
+// Where a phased batch's time went (score_batch with batch_sweep and collisions on).
+struct BatchTimings {
+    double parse_execute_s = 0;  // parse + execute every rollout
+    double sweep_s = 0;          // the batch sweep call (geometry, uploads, sweeps, results)
+    double score_s = 0;          // rewards of every rollout, then the group advantages
+};
+
 struct BatchOptions {
     RewardConfig config;
     CollisionSettings collisions;
@@ -37,6 +44,7 @@ struct BatchOptions {
     BatchSweepFunction batch_sweep;
     int threads = 0;                            // 0 = all hardware threads
     std::function<void(size_t done)> progress;  // called from worker threads (thread-safe callee)
+    BatchTimings* timings = nullptr;            // filled by the phased path when set
 };
 
 struct RolloutResult {

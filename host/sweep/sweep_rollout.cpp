@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <numeric>
 #include <unordered_map>
 #include <stdexcept>
@@ -20,6 +21,10 @@ namespace cadmate {
 
 namespace {
 
+uint64_t elapsed_ns(std::chrono::steady_clock::time_point t0) {
+    return uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count());
+}
+
 // Every move of the batch, in execution order, and the distinct ones to sweep.
 struct BatchMoves {
     std::vector<std::shared_ptr<const AssemblyGeometry>> geometry;  // kept alive for the refs
@@ -28,7 +33,8 @@ struct BatchMoves {
 };
 
 BatchMoves gather_moves(GeometryCache& cache, const SweepOptions& options, const std::vector<const Assembly*>& assemblies,
-                        const std::vector<const Execution*>& executions) {
+                        const std::vector<const Execution*>& executions, SweepTotals* totals) {
+    const auto t0 = std::chrono::steady_clock::now();
     BatchMoves b;
     b.geometry.resize(assemblies.size());
     // A batch's new assemblies build in parallel (G rollouts share one: ask once per
@@ -44,6 +50,7 @@ BatchMoves gather_moves(GeometryCache& cache, const SweepOptions& options, const
         for (const ExecutedMove& mv : executions[i]->moves) b.refs.push_back({assemblies[i], b.geometry[i].get(), &mv});
     }
     b.distinct = distinct_moves(b.refs, options.reuse_identical_moves, options.collide_with_all);
+    if (totals) totals->geometry_ns += elapsed_ns(t0);
     return b;
 }
 
@@ -78,7 +85,7 @@ BatchSweepFunction make_cpu_batch_sweep_function(GeometryCache& cache, const Swe
                                                  SweepTotals* totals) {
     return [&cache, options, totals](const std::vector<const Assembly*>& assemblies,
                                      const std::vector<const Execution*>& executions, const SweepProgress& progress) {
-        const BatchMoves b = gather_moves(cache, options, assemblies, executions);
+        const BatchMoves b = gather_moves(cache, options, assemblies, executions, totals);
         const size_t n = b.distinct.refs.size();
         // Per distinct move, the execution of each move that takes its result; per execution,
         // its moves not yet swept.
@@ -133,7 +140,7 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
 #if defined(CADMATE_HAVE_CUDA)
     return [&cache, options, totals](const std::vector<const Assembly*>& assemblies,
                                      const std::vector<const Execution*>& executions, const SweepProgress& progress) {
-        const BatchMoves b = gather_moves(cache, options, assemblies, executions);
+        const BatchMoves b = gather_moves(cache, options, assemblies, executions, totals);
         gpu::GpuSweepStats stats;
         const std::vector<TurnCollision> swept = gpu::sweep_moves_cuda(b.distinct.refs, options, &stats);
         const std::vector<std::vector<TurnCollision>> out = scatter(b, executions, swept);
@@ -152,6 +159,10 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
             totals->pair_tests += stats.tested - stats.shallow_tests;
             totals->sweeps += b.refs.size();
             totals->reused += b.refs.size() - b.distinct.refs.size();
+            totals->upload_ns += uint64_t(stats.upload_ms * 1e6);
+            totals->integrate_ns += uint64_t(stats.integrate_ms * 1e6);
+            totals->device_sweep_ns += uint64_t(stats.sweep_ms * 1e6);
+            totals->results_ns += uint64_t(stats.download_ms * 1e6);
         }
         return out;
     };
