@@ -365,40 +365,48 @@ PY
 }
 
 # Issue 5's throughput: `cadmate bench --workload reward` of 10-part synthetic assemblies,
-# ~2k triangles a part, rollouts around the GT, on the GPU with identical moves swept once and
-# without, then the CPU's cores on TP_CPU_ROLLOUTS of the same kind. Sizes grow (TP_SIZES) while
-# the last GPU run took under TP_GROW_S seconds, so a slow sweep cannot eat the call. The GPU
-# log line (info level) gives the split: upload, integration, sweep, results.
+# ~2k triangles a part, rollouts around the GT, on the GPU (two runs: the first builds and
+# uploads the geometry, the second is the cached steady state), with identical moves swept
+# once and, up to TP_OFF_MAX rollouts, without; then the CPU's cores on TP_CPU_ROLLOUTS of the
+# same kind. Sizes (TP_SIZES) grow only while the last run, scaled to the next size, fits
+# TP_TIMEOUT, so a slow sweep cannot eat the call. The JSON's "split" gives the time split.
 stage_throughput() {
   local J="$OUT/throughput.jsonl" base="--parts 10-10 --triangles 2000 --seed 1 --eps 0.01"
   : > "$J"
-  local n last_ok=""
+  local n last_n=0 last_s=0
   for n in ${TP_SIZES:-256 1024 4096}; do
-    for reuse in true false; do
+    if [ "$last_n" -gt 0 ] && [ $(( last_s * n / last_n )) -ge "${TP_TIMEOUT:-120}" ]; then
+      say "--- $n rollouts skipped: $last_n took $last_s s"
+      break
+    fi
+    local reuses="true"
+    [ "$n" -le "${TP_OFF_MAX:-1024}" ] && reuses="true false"
+    for reuse in $reuses; do
       say "--- cadmate bench --workload reward --rollouts $n --device cuda --move-reuse $reuse"
       local t0=$(date +%s)
       timeout "${TP_TIMEOUT:-120}" "$BIN/cadmate" --log-level info bench --workload reward --rollouts "$n" $base \
         --repeats 2 --warmup 0 --device cuda --move-reuse "$reuse" > "$OUT/tp.json" 2> "$OUT/tp.err"
       local rc=$?
-      grep -E "gpu sweep|sweeps:" "$OUT/tp.err" | tail -4 | tee -a "$LOG"
-      say "--- exit $rc after $(( $(date +%s) - t0 )) s"
-      [ $rc -eq 0 ] || { STATUS=1; cat "$OUT/tp.err" >> "$LOG"; break 2; }
-      /usr/bin/env python3 - "$OUT/tp.json" "$OUT/tp.err" "$n" "$reuse" >> "$J" <<'PY'
-import json, re, sys
+      local wall=$(( $(date +%s) - t0 ))
+      grep -E "gpu sweep" "$OUT/tp.err" | tail -2 | cut -c1-400 | tee -a "$LOG"
+      say "--- exit $rc after $wall s"
+      [ $rc -eq 0 ] || { STATUS=1; tail -5 "$OUT/tp.err" >> "$LOG"; break 2; }
+      python3 - "$OUT/tp.json" "$OUT/tp.err" "$n" "$reuse" "$wall" >> "$J" <<'PY'
+import json, sys
 b = json.loads(open(sys.argv[1]).read().strip().splitlines()[-1])
-b["gpu_log"] = [l.strip() for l in open(sys.argv[2], errors="replace") if "upload" in l][-2:]
-b["tp_rollouts"], b["tp_move_reuse"] = int(sys.argv[3]), sys.argv[4]
+b["gpu_log"] = [l.strip()[-420:] for l in open(sys.argv[2], errors="replace") if "gpu sweep" in l][-2:]
+b["tp_rollouts"], b["tp_move_reuse"], b["tp_wall_s"] = int(sys.argv[3]), sys.argv[4], int(sys.argv[5])
 print(json.dumps(b))
 PY
       tail -1 "$J" | cut -c1-700 | tee -a "$LOG"
-      [ $(( $(date +%s) - t0 )) -lt "${TP_GROW_S:-25}" ] || break 2
+      [ "$reuse" = true ] && last_n=$n last_s=$wall
     done
   done
   rm -f "$OUT/tp.json" "$OUT/tp.err"
   local c=${TP_CPU_ROLLOUTS:-256}
   say "--- cadmate bench --workload reward --rollouts $c --device cpu (all cores)"
   timeout "${TP_CPU_TIMEOUT:-150}" "$BIN/cadmate" --log-level warn bench --workload reward --rollouts "$c" $base \
-    --repeats 1 --warmup 0 --device cpu >> "$J" 2>> "$LOG" || STATUS=1
+    --repeats 2 --warmup 0 --device cpu 2>> "$LOG" | tail -1 >> "$J" || STATUS=1
   tail -1 "$J" | cut -c1-700 | tee -a "$LOG"
   python3 - "$J" >> "$FIG_LINES" <<'PY'
 import json, sys
