@@ -9,6 +9,8 @@
 #include <string>
 #include <thread>
 
+#include <oneapi/tbb/task_arena.h>
+
 #include "core/rng.hpp"
 #include "mesh_builders.hpp"
 #include "sweep/part_geometry.hpp"
@@ -287,10 +289,24 @@ TEST(Sweep, SkippingChecksFewerPosesOnALongMoveFarFromEverything) {
     EXPECT_LT(sk.pair_tests, sd.pair_tests);
 }
 
-// The cache builds an assembly's distinct meshes in parallel and is asked from many threads
-// at once (a batch's assemblies in parallel, a server's requests): every geometry must be the
-// one a plain serial build gives, parts sharing a mesh must share it, and an assembly asked
-// for twice must come back as the same object.
+namespace {
+// Two overlapping boxes in one mesh: closed by its edges, not a clean solid (winding number 2
+// in the overlap, pseudo-normals wrong near the inner faces): the self-check must turn the
+// pseudo-normal shortcut off.
+Mesh overlapping_boxes() {
+    Mesh m = box(1.0, 1.0, 1.0), b = box(1.0, 1.0, 1.0);
+    const uint32_t off = uint32_t(m.vertices.size());
+    for (auto v : b.vertices) m.vertices.push_back(v + Eigen::Vector3f(0.5f, 0.3f, 0.2f));
+    for (auto t : b.triangles) m.triangles.push_back({t[0] + off, t[1] + off, t[2] + off});
+    return m;
+}
+}  // namespace
+
+// The cache builds an assembly's distinct meshes in parallel (and a part's self-check and
+// deep-point grid in parallel too) and is asked from many threads at once (a batch's
+// assemblies in parallel, a server's requests): every geometry must be the one a build on one
+// thread gives, parts sharing a mesh must share it, and an assembly asked for twice must come
+// back as the same object.
 TEST(Sweep, GeometryCacheBuildsInParallelAsASerialBuildWould) {
     const auto shared_peg = std::make_shared<const Mesh>(cylinder(0.2, 1.0, 24, Polygon::Inscribed));
     std::vector<Assembly> assemblies;
@@ -303,6 +319,7 @@ TEST(Sweep, GeometryCacheBuildsInParallelAsASerialBuildWould) {
         parts.push_back(a);
         parts.push_back(b);
         parts.push_back(make_part("tube", tube(0.5, 0.3, 0.8, 12 + 2 * k), Pose{}));
+        parts.push_back(make_part("overlap", overlapping_boxes(), Pose{}));
         assemblies.push_back(make_assembly("a" + std::to_string(k), std::move(parts)));
     }
     GeometryCache cache;
@@ -320,7 +337,10 @@ TEST(Sweep, GeometryCacheBuildsInParallelAsASerialBuildWould) {
         ASSERT_EQ(got[i]->size(), a.parts.size());
         EXPECT_EQ((*got[i])[2], (*got[i])[3]) << "parts sharing a mesh share its geometry";
         for (size_t p = 0; p < a.parts.size(); ++p) {
-            const auto serial = build_part_geometry(*a.parts[p].mesh);
+            std::shared_ptr<const PartGeometry> serial;
+            tbb::task_arena(1).execute([&] { serial = build_part_geometry(*a.parts[p].mesh); });
+            if (a.parts[p].id == "overlap") EXPECT_FALSE(serial->closed) << "the self-check must catch it";
+            if (a.parts[p].id == "box") EXPECT_TRUE(serial->closed);
             const PartGeometry& g = *(*got[i])[p];
             EXPECT_EQ(g.closed, serial->closed) << a.id << " part " << p;
             EXPECT_EQ(g.radius, serial->radius);

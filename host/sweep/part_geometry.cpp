@@ -1,7 +1,10 @@
 #include "sweep/part_geometry.hpp"
 
 #include <Eigen/Geometry>
+#include <oneapi/tbb/parallel_for.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
 #include <unordered_map>
 
@@ -91,16 +94,21 @@ void compute_slabs(PartGeometry& g) {
 void compute_deep_points(PartGeometry& g) {
     constexpr int kGrid = 14;
     constexpr size_t kKeep = 8;
-    std::vector<DeepPoint> cand;
     const Vec3 lo = g.box.lo, size = g.box.size();
-    for (int i = 0; i < kGrid; ++i)
-        for (int j = 0; j < kGrid; ++j)
-            for (int k = 0; k < kGrid; ++k) {
-                const Vec3 p = lo + Vec3((i + 0.5) / kGrid * size.x(), (j + 0.5) / kGrid * size.y(),
-                                         (k + 0.5) / kGrid * size.z());
-                if (!inside(g, p)) continue;
-                cand.push_back({p, closest_point(g, p).dist});
-            }
+    // Grid points in parallel (a part with few siblings builds on many cores); the sort
+    // below is a total order, so the kept points do not depend on the threads.
+    std::vector<char> in(kGrid * kGrid * kGrid, 0);
+    std::vector<DeepPoint> at(in.size());
+    tbb::parallel_for(0, kGrid * kGrid * kGrid, [&](int c) {
+        const int i = c / (kGrid * kGrid), j = (c / kGrid) % kGrid, k = c % kGrid;
+        const Vec3 p = lo + Vec3((i + 0.5) / kGrid * size.x(), (j + 0.5) / kGrid * size.y(), (k + 0.5) / kGrid * size.z());
+        if (!inside(g, p)) return;
+        in[size_t(c)] = 1;
+        at[size_t(c)] = {p, closest_point(g, p).dist};
+    });
+    std::vector<DeepPoint> cand;
+    for (size_t c = 0; c < in.size(); ++c)
+        if (in[c]) cand.push_back(at[c]);
     std::sort(cand.begin(), cand.end(), [](const DeepPoint& a, const DeepPoint& b) {
         if (a.depth != b.depth) return a.depth > b.depth;
         return std::lexicographical_compare(a.p.data(), a.p.data() + 3, b.p.data(), b.p.data() + 3);
@@ -119,37 +127,32 @@ void compute_deep_points(PartGeometry& g) {
 // points around and inside the part; any disagreement turns the shortcut off for it.
 void self_check_inside(PartGeometry& g) {
     if (!g.closed) return;
+    // The points in parallel: the answer is "any disagreement", whatever the order; once one
+    // is found the rest are skipped.
+    std::atomic<bool> disagree{false};
+    const auto check = [&](const Vec3& p) {
+        if (disagree.load(std::memory_order_relaxed)) return;
+        const ClosestHit hit = closest_point(g, p);
+        if (hit.dist < 1e-6) return;
+        if (inside_given_closest(g, p, hit) != (winding_number(g, p) >= 0.5)) disagree = true;
+    };
     constexpr int kGrid = 7;
     const Vec3 lo = g.box.lo - 0.1 * g.box.size(), size = 1.2 * g.box.size();
-    for (int i = 0; i < kGrid; ++i)
-        for (int j = 0; j < kGrid; ++j)
-            for (int k = 0; k < kGrid; ++k) {
-                const Vec3 p = lo + Vec3((i + 0.5) / kGrid * size.x(), (j + 0.5) / kGrid * size.y(),
-                                         (k + 0.5) / kGrid * size.z());
-                const ClosestHit hit = closest_point(g, p);
-                if (hit.dist < 1e-6) continue;
-                if (inside_given_closest(g, p, hit) != (winding_number(g, p) >= 0.5)) {
-                    g.closed = false;
-                    return;
-                }
-            }
+    tbb::parallel_for(0, kGrid * kGrid * kGrid, [&](int c) {
+        const int i = c / (kGrid * kGrid), j = (c / kGrid) % kGrid, k = c % kGrid;
+        check(lo + Vec3((i + 0.5) / kGrid * size.x(), (j + 0.5) / kGrid * size.y(), (k + 0.5) / kGrid * size.z()));
+    });
     // And just off the surface along vertex pseudo-normals, where a folded or doubled sheet
     // (closed by its edges, not a clean solid) shows up first.
     const double tau = 1e-3 * g.box.size().norm();
     const size_t stride = std::max<size_t>(1, g.v.size() / 512);
-    for (size_t i = 0; i < g.v.size(); i += stride) {
+    tbb::parallel_for(size_t(0), (g.v.size() + stride - 1) / stride, [&](size_t q) {
+        const size_t i = q * stride;
         const Vec3 n = g.vertex_normal[i].normalized();
-        if (!n.allFinite()) continue;
-        for (double side : {1.0, -1.0}) {
-            const Vec3 p = g.v[i] + side * tau * n;
-            const ClosestHit hit = closest_point(g, p);
-            if (hit.dist < 1e-6) continue;
-            if (inside_given_closest(g, p, hit) != (winding_number(g, p) >= 0.5)) {
-                g.closed = false;
-                return;
-            }
-        }
-    }
+        if (!n.allFinite()) return;
+        for (double side : {1.0, -1.0}) check(g.v[i] + side * tau * n);
+    });
+    if (disagree) g.closed = false;
 }
 
 }  // namespace
