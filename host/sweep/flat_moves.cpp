@@ -23,12 +23,9 @@ FlatMoves flatten_moves(const std::vector<SweepMoveRef>& refs, const SweepOption
         if (mv.part < 0 || size_t(mv.part) >= g.size() || !g[mv.part]) continue;
         hd::MoveDesc m{};
         m.first_other = uint32_t(f.others.size());
-        // The placed-set rule of sweep_move.
-        for (size_t j = 0; j < a.parts.size(); ++j) {
-            if (int(j) == mv.part || !g[j]) continue;
-            if (!opt.collide_with_all && !mv.placed[j]) continue;
-            f.others.push_back({geom_index(g[j], a, j), uint32_t(j), hd::pose_rigid(mv.world[j].data())});
-        }
+        for (size_t j = 0; j < a.parts.size(); ++j)
+            if (sweep_checks_part(g, mv, j, opt.collide_with_all))
+                f.others.push_back({geom_index(g[j], a, j), uint32_t(j), hd::pose_rigid(mv.world[j].data())});
         m.num_others = uint32_t(f.others.size()) - m.first_other;
         if (m.num_others == 0 || mv.actions.empty()) {
             f.others.resize(m.first_other);

@@ -1,5 +1,5 @@
 // A batch of executed moves flattened into the arrays the GPU sweep reads (hd_moves.hpp),
-// with the same placed-set rule as sweep_move, plus the CPU twin of the GPU pose
+// with sweep_move's placed-set rule (sweep_checks_part), plus the CPU twin of the GPU pose
 // integration. Host code, built with or without CUDA.
 #pragma once
 

@@ -29,10 +29,9 @@ std::string move_sweep_key(const Assembly& a, const AssemblyGeometry& g, const E
     put(key, mv.start);
     put(key, uint32_t(mv.actions.size()));
     for (const Action& act : mv.actions) put(key, act);
-    // The other parts sweep_move checks (its placed-set rule), each with its pose.
-    for (size_t j = 0; j < a.parts.size() && j < g.size(); ++j) {
-        if (int(j) == mv.part || !g[j]) continue;
-        if (!collide_with_all && !(j < mv.placed.size() && mv.placed[j])) continue;
+    // The other parts sweep_move checks, each with its pose.
+    for (size_t j = 0; j < a.parts.size(); ++j) {
+        if (!sweep_checks_part(g, mv, j, collide_with_all)) continue;
         put(key, uint32_t(j));
         put(key, mv.world.at(j));
     }

@@ -54,8 +54,7 @@ double sweep_cost_estimate(const Assembly& a, const AssemblyGeometry& g, const E
     const PartGeometry* moving = g[mv.part].get();
     if (!moving) return 0;
     double others = 0;
-    for (size_t j = 0; j < a.parts.size(); ++j)
-        if (int(j) != mv.part && g[j] && (opt.collide_with_all || mv.placed[j])) others += 1;
+    for (size_t j = 0; j < a.parts.size(); ++j) others += sweep_checks_part(g, mv, j, opt.collide_with_all);
     double poses = 1;
     for (const Action& act : mv.actions) poses += hd::action_steps(action_displacement_bound(act, moving->radius), opt.step);
     return poses * others;
@@ -83,11 +82,9 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
         bool near_contact = false;
     };
     std::vector<Other> others;
-    for (size_t j = 0; j < a.parts.size(); ++j) {
-        if (int(j) == mv.part || !g[j]) continue;
-        if (!opt.collide_with_all && !mv.placed[j]) continue;
-        others.push_back({int(j), view(*g[j]), hd::pose_rigid(mv.world[j].data())});
-    }
+    for (size_t j = 0; j < a.parts.size(); ++j)
+        if (sweep_checks_part(g, mv, j, opt.collide_with_all))
+            others.push_back({int(j), view(*g[j]), hd::pose_rigid(mv.world[j].data())});
 
     PairTolerance tol;
     tol.eps = opt.eps;

@@ -63,6 +63,14 @@ private:
     std::unordered_map<std::string, std::shared_ptr<Entry>> entries_;
 };
 
+// SPEC 4's placed-set rule, the one place it is written: whether a sweep of `mv` checks part
+// j (not the moving part, with geometry, and placed when the move starts, or any part with
+// collide-with all). sweep_move, the GPU's flattening, the identical-move key and the
+// scheduler's cost estimate all ask this.
+inline bool sweep_checks_part(const AssemblyGeometry& g, const ExecutedMove& mv, size_t j, bool collide_with_all) {
+    return int(j) != mv.part && j < g.size() && g[j] && (collide_with_all || (j < mv.placed.size() && mv.placed[j]));
+}
+
 // Sweeps one executed move.
 TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const ExecutedMove& move,
                          const SweepOptions& opt, SweepStats* stats = nullptr);
