@@ -106,7 +106,8 @@ std::vector<RolloutResult> score_batch(const Dataset& dataset, const std::vector
     std::unique_ptr<tbb::global_control> limit;
     if (opt.threads > 0)
         limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, opt.threads);
-    if (opt.collisions.on && opt.batch_sweep) {
+    const bool phased = opt.collisions.on && opt.batch_sweep;
+    if (phased) {
         score_batch_phased(dataset, rollouts, opt, results);
     } else {
         std::atomic<size_t> done{0};
@@ -131,7 +132,7 @@ std::vector<RolloutResult> score_batch(const Dataset& dataset, const std::vector
     const auto t_adv = std::chrono::steady_clock::now();
     const auto adv = batch_advantages(groups, rewards, valid, opt.config);
     for (size_t i = 0; i < results.size(); ++i) results[i].advantage = adv[i];
-    if (opt.timings && opt.collisions.on && opt.batch_sweep)
+    if (opt.timings && phased)
         opt.timings->score_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_adv).count();
     return results;
 }

@@ -89,6 +89,12 @@ void compute_slabs(PartGeometry& g) {
     }
 }
 
+// Centre of cell c (row-major: c = (i n + j) n + k) of an n^3 grid over the box lo + [0, size].
+Vec3 grid_cell_centre(const Vec3& lo, const Vec3& size, int n, int c) {
+    const int i = c / (n * n), j = (c / n) % n, k = c % n;
+    return lo + Vec3((i + 0.5) / n * size.x(), (j + 0.5) / n * size.y(), (k + 0.5) / n * size.z());
+}
+
 // A few deep interior points (SPEC 5: enough to catch D > eps where P <= eps): the deepest
 // points of a grid over the box, kept apart from each other.
 void compute_deep_points(PartGeometry& g) {
@@ -100,8 +106,7 @@ void compute_deep_points(PartGeometry& g) {
     std::vector<char> in(kGrid * kGrid * kGrid, 0);
     std::vector<DeepPoint> at(in.size());
     tbb::parallel_for(0, kGrid * kGrid * kGrid, [&](int c) {
-        const int i = c / (kGrid * kGrid), j = (c / kGrid) % kGrid, k = c % kGrid;
-        const Vec3 p = lo + Vec3((i + 0.5) / kGrid * size.x(), (j + 0.5) / kGrid * size.y(), (k + 0.5) / kGrid * size.z());
+        const Vec3 p = grid_cell_centre(lo, size, kGrid, c);
         if (!inside(g, p)) return;
         in[size_t(c)] = 1;
         at[size_t(c)] = {p, closest_point(g, p).dist};
@@ -138,10 +143,7 @@ void self_check_inside(PartGeometry& g) {
     };
     constexpr int kGrid = 7;
     const Vec3 lo = g.box.lo - 0.1 * g.box.size(), size = 1.2 * g.box.size();
-    tbb::parallel_for(0, kGrid * kGrid * kGrid, [&](int c) {
-        const int i = c / (kGrid * kGrid), j = (c / kGrid) % kGrid, k = c % kGrid;
-        check(lo + Vec3((i + 0.5) / kGrid * size.x(), (j + 0.5) / kGrid * size.y(), (k + 0.5) / kGrid * size.z()));
-    });
+    tbb::parallel_for(0, kGrid * kGrid * kGrid, [&](int c) { check(grid_cell_centre(lo, size, kGrid, c)); });
     // And just off the surface along vertex pseudo-normals, where a folded or doubled sheet
     // (closed by its edges, not a clean solid) shows up first.
     const double tau = 1e-3 * g.box.size().norm();
