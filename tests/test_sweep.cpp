@@ -331,9 +331,11 @@ TEST(Sweep, GeometryCacheBuildsInParallelAsASerialBuildWould) {
         for (auto& t : threads) t.join();
     }
     for (size_t i = 0; i < got.size(); ++i) {
-        const Assembly& a = assemblies[i % assemblies.size()];
         ASSERT_TRUE(got[i]);
         EXPECT_EQ(got[i], got[i % assemblies.size()]) << "one object per assembly id";
+    }
+    for (size_t i = 0; i < assemblies.size(); ++i) {
+        const Assembly& a = assemblies[i];
         ASSERT_EQ(got[i]->size(), a.parts.size());
         EXPECT_EQ((*got[i])[2], (*got[i])[3]) << "parts sharing a mesh share its geometry";
         for (size_t p = 0; p < a.parts.size(); ++p) {
