@@ -9,19 +9,13 @@ namespace cadmate::bench {
 WorkloadResult reward_workload(const BenchOptions& o, const BenchInputs& in, const DeviceChoice& device) {
     GeometryCache cache;
     SweepTotals totals;
-    SweepOptions so;
-    so.eps = o.eps;
-    so.step = o.sweep_step();
-    so.reuse_identical_moves = o.move_reuse;
+    const SweepOptions so = sweep_options(o);
     BatchOptions opt;
     opt.threads = o.threads;
     opt.collisions.on = true;
     opt.collisions.eps = so.eps;
     opt.collisions.step = so.step;
-    if (device.device == Device::Cuda)
-        opt.batch_sweep = make_gpu_batch_sweep_function(cache, so, &totals);
-    else
-        opt.batch_sweep = make_cpu_batch_sweep_function(cache, so, &totals);
+    opt.batch_sweep = make_batch_sweep_function(device.device == Device::Cuda, cache, so, &totals);
 
     BatchTimings phases;
     opt.timings = &phases;

@@ -25,15 +25,11 @@ WorkloadResult sweep_workload(const BenchOptions& o, const BenchInputs& in, cons
 
     GeometryCache cache;
     SweepTotals totals;
-    SweepOptions so;
-    so.eps = o.eps;
-    so.step = o.sweep_step();
-    so.reuse_identical_moves = o.move_reuse;
+    const SweepOptions so = sweep_options(o);
     std::vector<std::vector<TurnCollision>> last(executions.size());
     // Made once, like a training run's engine: the CPU path caches part geometry in `cache`,
     // the GPU path its uploaded geometry as well.
-    const BatchSweepFunction sweep = device.device == Device::Cuda ? make_gpu_batch_sweep_function(cache, so, &totals)
-                                                                   : make_cpu_batch_sweep_function(cache, so, &totals);
+    const BatchSweepFunction sweep = make_batch_sweep_function(device.device == Device::Cuda, cache, so, &totals);
     auto run_once = [&] { last = sweep(assemblies, eptr, {}); };
     WorkloadResult r;
     r.unit = "moves";

@@ -17,6 +17,7 @@
 #include "benchmark/bench_options.hpp"
 #include "benchmark/run_stats.hpp"
 #include "device/device_select.hpp"
+#include "sweep/sweep.hpp"
 
 namespace cadmate::bench {
 
@@ -33,6 +34,9 @@ WorkloadResult reward_workload(const BenchOptions& o, const BenchInputs& in, con
 WorkloadResult sweep_workload(const BenchOptions& o, const BenchInputs& in, const DeviceChoice& device);
 WorkloadResult chamfer_workload(const BenchOptions& o, const BenchInputs& in, const DeviceChoice& device);
 WorkloadResult eval_workload(const BenchOptions& o, const BenchInputs& in, const DeviceChoice& device);
+
+// The sweep settings of the reward and sweep workloads: eps, step, identical-move reuse.
+SweepOptions sweep_options(const BenchOptions& o);
 
 // Dispatch on o.workload.
 WorkloadResult run_workload(const BenchOptions& o, const BenchInputs& in, const DeviceChoice& device);

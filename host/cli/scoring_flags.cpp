@@ -44,12 +44,9 @@ Scoring make_scoring(const ScoringFlags& f) {
         so.dense = f.sweep == "dense";
         so.collide_with_all = f.collide_with == "all";
         so.reuse_identical_moves = f.move_reuse == "on";
-        if (s.device.device == Device::Cuda) {
-            if (so.dense) spdlog::warn("--sweep dense: the GPU engine always proves its skipped poses (same results)");
-            opt.batch_sweep = make_gpu_batch_sweep_function(*s.cache, so, s.totals.get());
-        } else {
-            opt.batch_sweep = make_cpu_batch_sweep_function(*s.cache, so, s.totals.get());
-        }
+        const bool on_gpu = s.device.device == Device::Cuda;
+        if (on_gpu && so.dense) spdlog::warn("--sweep dense: the GPU engine always proves its skipped poses (same results)");
+        opt.batch_sweep = make_batch_sweep_function(on_gpu, *s.cache, so, s.totals.get());
         spdlog::info("collisions on: eps {}, step {}, collide with {}, {} sweep, move reuse {}", so.eps, so.step,
                      f.collide_with, f.sweep, f.move_reuse);
     } else {

@@ -174,4 +174,10 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
 #endif
 }
 
+BatchSweepFunction make_batch_sweep_function(bool on_gpu, GeometryCache& cache, const SweepOptions& options,
+                                             SweepTotals* totals) {
+    return on_gpu ? make_gpu_batch_sweep_function(cache, options, totals)
+                  : make_cpu_batch_sweep_function(cache, options, totals);
+}
+
 }  // namespace cadmate

@@ -48,4 +48,8 @@ BatchSweepFunction make_cpu_batch_sweep_function(GeometryCache& cache, const Swe
 BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const SweepOptions& options,
                                                  SweepTotals* totals);
 
+// One of the two above: the GPU engine's when on_gpu, else the CPU engine's.
+BatchSweepFunction make_batch_sweep_function(bool on_gpu, GeometryCache& cache, const SweepOptions& options,
+                                             SweepTotals* totals);
+
 }  // namespace cadmate
