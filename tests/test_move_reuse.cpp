@@ -194,4 +194,50 @@ TEST(MoveReuse, BatchWithReuseEqualsEveryRolloutScoredAlone) {
     EXPECT_LT(totals.pair_tests.load(), alone_totals.pair_tests.load());
 }
 
+// The batch's totals are the work of the moves it swept: with reuse off, every move's
+// SweepStats from sweep_move, summed here one by one (chunk tries and proofs included).
+TEST(MoveReuse, BatchTotalsSumEverySweptMovesStats) {
+    const Dataset d = small_dataset(9, 2, 3, 4);
+    const auto records = records_of(rollouts_around_gt(d, 8, 17));
+    GeometryCache cache;
+    std::vector<const Assembly*> assemblies;
+    std::vector<Execution> executions;
+    for (const RolloutRecord& rec : records) {
+        const Assembly* a = d.find(rec.assembly);
+        if (!a) continue;
+        assemblies.push_back(a);
+        executions.push_back(execute_rollout(*a, parse_record(rec)));
+    }
+    std::vector<const Execution*> eptr;
+    for (const Execution& e : executions) eptr.push_back(&e);
+    SweepOptions so;
+    so.reuse_identical_moves = false;
+    SweepTotals totals;
+    make_cpu_batch_sweep_function(cache, so, &totals)(assemblies, eptr, {});
+
+    SweepStats expect;
+    uint64_t moves = 0;
+    for (size_t e = 0; e < executions.size(); ++e) {
+        const auto g = cache.get(*assemblies[e]);
+        for (const ExecutedMove& mv : executions[e].moves) {
+            SweepStats one;
+            sweep_move(*assemblies[e], *g, mv, so, &one);
+            expect.add(one);
+            ++moves;
+        }
+    }
+    EXPECT_EQ(totals.sweeps.load(), moves);
+    EXPECT_EQ(totals.poses.load(), expect.poses);
+    EXPECT_EQ(totals.checked.load(), expect.checked);
+    EXPECT_EQ(totals.pair_tests.load(), expect.pair_tests);
+    EXPECT_EQ(totals.patches.load(), expect.patches);
+    EXPECT_EQ(totals.chunk_tries.load(), expect.chunk_tries);
+    EXPECT_EQ(totals.chunks_proven.load(), expect.chunks_proven);
+    EXPECT_EQ(totals.shallow_tests.load(), expect.shallow_tests);
+    EXPECT_GT(expect.chunk_tries, 0u) << "GT-like moves slide in contact";
+    EXPECT_GT(expect.shallow_tests, 0u);
+    totals.reset();
+    EXPECT_EQ(totals.chunk_tries.load() + totals.chunks_proven.load() + totals.shallow_tests.load(), 0u);
+}
+
 }  // namespace

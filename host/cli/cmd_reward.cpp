@@ -128,13 +128,16 @@ int run_reward(const RewardArgs& args) {
     if (opt.collisions.on)
         std::fprintf(stderr,
                      "sweeps: %llu moves (%llu identical to one already swept), %llu poses on the dense schedule, %llu "
-                     "checked (%.1f%% skipped), %llu pair tests; geometry %.2f s (part BVHs and surfaces, "
-                     "built once per assembly and process, and the identical-move keys)\n",
+                     "checked (%.1f%% skipped), %llu pair tests, %llu more under chunk certificates (%llu of %llu "
+                     "tries proven); geometry %.2f s (part BVHs and surfaces, built once per assembly and process, "
+                     "and the identical-move keys)\n",
                      (unsigned long long)totals.sweeps.load(), (unsigned long long)totals.reused.load(),
                      (unsigned long long)totals.poses.load(),
                      (unsigned long long)totals.checked.load(),
                      totals.poses ? 100.0 * (1.0 - double(totals.checked) / double(totals.poses)) : 0.0,
-                     (unsigned long long)totals.pair_tests.load(), double(totals.geometry_ns.load()) * 1e-9);
+                     (unsigned long long)totals.pair_tests.load(), (unsigned long long)totals.shallow_tests.load(),
+                     (unsigned long long)totals.chunks_proven.load(), (unsigned long long)totals.chunk_tries.load(),
+                     double(totals.geometry_ns.load()) * 1e-9);
     if (args.strict && s.bad > 0) {
         spdlog::error("--strict: {} bad lines", s.bad);
         return kExitFailure;

@@ -157,6 +157,9 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
             totals->poses += stats.poses;
             totals->checked += stats.tested;  // (pose, part) items tested
             totals->pair_tests += stats.tested - stats.shallow_tests;
+            totals->chunk_tries += stats.chunk_tries;
+            totals->chunks_proven += stats.chunks_proven;
+            totals->shallow_tests += stats.shallow_tests;
             totals->sweeps += b.refs.size();
             totals->reused += b.refs.size() - b.distinct.refs.size();
             totals->upload_ns += uint64_t(stats.upload_ms * 1e6);

@@ -15,12 +15,15 @@ struct SweepTotals {
     // sweeps: moves scored; reused: those of them that took an identical move's result
     // (SweepOptions::reuse_identical_moves), whose work the other counters do not repeat.
     std::atomic<uint64_t> poses{0}, checked{0}, pair_tests{0}, patches{0}, sweeps{0}, reused{0};
+    // Chunk certificates: tries, those proven, and the pair verdicts they reduced to the broad
+    // phase and D's probes (on the GPU a try is one per stride of a contact phase).
+    std::atomic<uint64_t> chunk_tries{0}, chunks_proven{0}, shallow_tests{0};
     // Time of the batch functions, ns: geometry (cache lookups and builds, identical-move
     // keys) and, on the GPU, its upload, pose integration, sweep kernels and result copy.
     std::atomic<uint64_t> geometry_ns{0}, upload_ns{0}, integrate_ns{0}, device_sweep_ns{0}, results_ns{0};
     void reset() {
-        for (auto* c : {&poses, &checked, &pair_tests, &patches, &sweeps, &reused, &geometry_ns, &upload_ns,
-                        &integrate_ns, &device_sweep_ns, &results_ns})
+        for (auto* c : {&poses, &checked, &pair_tests, &patches, &sweeps, &reused, &chunk_tries, &chunks_proven,
+                        &shallow_tests, &geometry_ns, &upload_ns, &integrate_ns, &device_sweep_ns, &results_ns})
             *c = 0;
     }
     // The work of sweeps done (one or many moves' SweepStats).
@@ -29,6 +32,9 @@ struct SweepTotals {
         checked += s.checked;
         pair_tests += s.pair_tests;
         patches += s.patches;
+        chunk_tries += s.chunk_tries;
+        chunks_proven += s.chunks_proven;
+        shallow_tests += s.shallow_tests;
     }
 };
 
