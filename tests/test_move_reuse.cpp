@@ -8,6 +8,7 @@
 #include <cmath>
 #include <mutex>
 
+#include "batch_executions.hpp"
 #include "data/embedded_default.hpp"
 #include "execute/execute.hpp"
 #include "parse/rollout_reader.hpp"
@@ -198,22 +199,14 @@ TEST(MoveReuse, BatchWithReuseEqualsEveryRolloutScoredAlone) {
 // SweepStats from sweep_move, summed here one by one (chunk tries and proofs included).
 TEST(MoveReuse, BatchTotalsSumEverySweptMovesStats) {
     const Dataset d = small_dataset(9, 2, 3, 4);
-    const auto records = records_of(rollouts_around_gt(d, 8, 17));
+    const test::BatchExecutions b = test::execute_lines(d, rollouts_around_gt(d, 8, 17));
+    const auto& assemblies = b.assemblies;
+    const auto& executions = b.executions;
     GeometryCache cache;
-    std::vector<const Assembly*> assemblies;
-    std::vector<Execution> executions;
-    for (const RolloutRecord& rec : records) {
-        const Assembly* a = d.find(rec.assembly);
-        if (!a) continue;
-        assemblies.push_back(a);
-        executions.push_back(execute_rollout(*a, parse_record(rec)));
-    }
-    std::vector<const Execution*> eptr;
-    for (const Execution& e : executions) eptr.push_back(&e);
     SweepOptions so;
     so.reuse_identical_moves = false;
     SweepTotals totals;
-    make_cpu_batch_sweep_function(cache, so, &totals)(assemblies, eptr, {});
+    make_cpu_batch_sweep_function(cache, so, &totals)(assemblies, b.pointers(), {});
 
     SweepStats expect;
     uint64_t moves = 0;

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "batch_executions.hpp"
 #include "chunk_motions.hpp"
 #include "core/rng.hpp"
 #include "data/dataset_io.hpp"
@@ -282,18 +283,10 @@ TEST(GpuSweep, BatchFunctionSweepsIdenticalMovesOnce) {
     d.root = "<test>";
     d.assemblies = small_synthetic(29, 3);
     d.reindex();
-    std::vector<const Assembly*> assemblies;
-    std::vector<Execution> executions;
-    const auto lines = rollouts_around_gt(d, 8, 23);
-    for (size_t i = 0; i < lines.size(); ++i) {
-        const RolloutRecord rec = parse_rollout_line(lines[i], i + 1, "<test>");
-        const Assembly* a = d.find(rec.assembly);
-        if (!a) continue;
-        assemblies.push_back(a);
-        executions.push_back(execute_rollout(*a, parse_record(rec)));
-    }
-    std::vector<const Execution*> eptr;
-    for (const Execution& e : executions) eptr.push_back(&e);
+    const test::BatchExecutions batch = test::execute_lines(d, rollouts_around_gt(d, 8, 23));
+    const auto& assemblies = batch.assemblies;
+    const auto& executions = batch.executions;
+    const std::vector<const Execution*> eptr = batch.pointers();
 
     GeometryCache cache;
     SweepOptions so;
