@@ -112,7 +112,8 @@ TEST(MoveReuse, FirstIdenticalMoveIndexesTheFirstOccurrence) {
 // The GT-like batch of rollouts_around_gt repeats the GT's moves in most of its 8 kinds.
 TEST(MoveReuse, BatchWithReuseEqualsEveryRolloutScoredAlone) {
     const Dataset d = small_dataset(9, 2, 3, 4);
-    const auto records = records_of(rollouts_around_gt(d, 8, 17));
+    const auto lines = rollouts_around_gt(d, 8, 17);
+    const auto records = records_of(lines);
     GeometryCache cache;
     SweepTotals totals;
     SweepOptions so;
@@ -137,22 +138,17 @@ TEST(MoveReuse, BatchWithReuseEqualsEveryRolloutScoredAlone) {
 
     // Expected reuse: per assembly, moves whose inputs equal an earlier move's (brute force).
     uint64_t moves = 0, duplicates = 0;
-    std::vector<std::pair<const Assembly*, Execution>> seen;
-    for (const RolloutRecord& rec : records) {
-        const Assembly* a = d.find(rec.assembly);
-        if (!a) continue;
-        seen.emplace_back(a, execute_rollout(*a, parse_record(rec)));
-    }
-    for (size_t e = 0; e < seen.size(); ++e)
-        for (size_t m = 0; m < seen[e].second.moves.size(); ++m) {
+    const test::BatchExecutions seen = test::execute_lines(d, lines);
+    for (size_t e = 0; e < seen.executions.size(); ++e)
+        for (size_t m = 0; m < seen.executions[e].moves.size(); ++m) {
             ++moves;
-            const auto g = cache.get(*seen[e].first);
+            const auto g = cache.get(*seen.assemblies[e]);
             bool dup = false;
             for (size_t f = 0; f <= e && !dup; ++f) {
-                if (seen[f].first != seen[e].first) continue;
-                const size_t until = f == e ? m : seen[f].second.moves.size();
+                if (seen.assemblies[f] != seen.assemblies[e]) continue;
+                const size_t until = f == e ? m : seen.executions[f].moves.size();
                 for (size_t n = 0; n < until && !dup; ++n)
-                    dup = same_inputs(seen[f].second.moves[n], seen[e].second.moves[m], *g);
+                    dup = same_inputs(seen.executions[f].moves[n], seen.executions[e].moves[m], *g);
             }
             duplicates += dup;
         }
