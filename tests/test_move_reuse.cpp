@@ -8,7 +8,7 @@
 #include <cmath>
 #include <mutex>
 
-#include "batch_executions.hpp"
+#include "rollout_records.hpp"
 #include "data/embedded_default.hpp"
 #include "execute/execute.hpp"
 #include "parse/rollout_reader.hpp"
@@ -35,12 +35,6 @@ Dataset small_dataset(uint64_t seed, int count, int min_parts, int max_parts) {
     return d;
 }
 
-std::vector<RolloutRecord> records_of(const std::vector<std::string>& lines) {
-    std::vector<RolloutRecord> out;
-    for (size_t i = 0; i < lines.size(); ++i) out.push_back(parse_rollout_line(lines[i], i + 1, "<test>"));
-    return out;
-}
-
 // Brute force: does move b read the same inputs as move a (same assembly)?
 bool same_inputs(const ExecutedMove& a, const ExecutedMove& b, const AssemblyGeometry& g) {
     if (a.part != b.part || a.start != b.start || a.actions != b.actions) return false;
@@ -58,7 +52,7 @@ TEST(MoveReuse, KeyFollowsWhatTheSweepReads) {
     const Assembly& a = d.assemblies.front();
     GeometryCache cache;
     const auto g = cache.get(a);
-    const auto records = records_of(rollouts_around_gt(d, 8, 3));
+    const auto records = test::records_of(rollouts_around_gt(d, 8, 3));
     const Execution ex = execute_rollout(a, parse_record(records.front()));  // the GT, plain
     ASSERT_GE(ex.moves.size(), 3u);
     const ExecutedMove& mv = ex.moves[1];  // the base and the first part are placed by now
@@ -112,8 +106,7 @@ TEST(MoveReuse, FirstIdenticalMoveIndexesTheFirstOccurrence) {
 // The GT-like batch of rollouts_around_gt repeats the GT's moves in most of its 8 kinds.
 TEST(MoveReuse, BatchWithReuseEqualsEveryRolloutScoredAlone) {
     const Dataset d = small_dataset(9, 2, 3, 4);
-    const auto lines = rollouts_around_gt(d, 8, 17);
-    const auto records = records_of(lines);
+    const auto records = test::records_of(rollouts_around_gt(d, 8, 17));
     GeometryCache cache;
     SweepTotals totals;
     SweepOptions so;
@@ -138,7 +131,7 @@ TEST(MoveReuse, BatchWithReuseEqualsEveryRolloutScoredAlone) {
 
     // Expected reuse: per assembly, moves whose inputs equal an earlier move's (brute force).
     uint64_t moves = 0, duplicates = 0;
-    const test::BatchExecutions seen = test::execute_lines(d, lines);
+    const ExecutedBatch seen = execute_for_sweeps(d, records);
     for (size_t e = 0; e < seen.executions.size(); ++e)
         for (size_t m = 0; m < seen.executions[e].moves.size(); ++m) {
             ++moves;
@@ -195,7 +188,7 @@ TEST(MoveReuse, BatchWithReuseEqualsEveryRolloutScoredAlone) {
 // SweepStats from sweep_move, summed here one by one (chunk tries and proofs included).
 TEST(MoveReuse, BatchTotalsSumEverySweptMovesStats) {
     const Dataset d = small_dataset(9, 2, 3, 4);
-    const test::BatchExecutions b = test::execute_lines(d, rollouts_around_gt(d, 8, 17));
+    const ExecutedBatch b = execute_for_sweeps(d, test::records_of(rollouts_around_gt(d, 8, 17)));
     const auto& assemblies = b.assemblies;
     const auto& executions = b.executions;
     GeometryCache cache;

@@ -11,7 +11,6 @@
 #include <filesystem>
 #include <iostream>
 
-#include "batch_executions.hpp"
 #include "chunk_motions.hpp"
 #include "core/rng.hpp"
 #include "data/dataset_io.hpp"
@@ -24,6 +23,7 @@
 #include "sweep/sweep_rollout.hpp"
 #include "data/embedded_default.hpp"
 #include "parse/rollout_reader.hpp"
+#include "rollout_records.hpp"
 #include "execute/execute.hpp"
 #include "synth/random_rollout.hpp"
 #include "synth/synth.hpp"
@@ -283,7 +283,7 @@ TEST(GpuSweep, BatchFunctionSweepsIdenticalMovesOnce) {
     d.root = "<test>";
     d.assemblies = small_synthetic(29, 3);
     d.reindex();
-    const test::BatchExecutions batch = test::execute_lines(d, rollouts_around_gt(d, 8, 23));
+    const ExecutedBatch batch = execute_for_sweeps(d, test::records_of(rollouts_around_gt(d, 8, 23)));
     const auto& assemblies = batch.assemblies;
     const auto& executions = batch.executions;
     const std::vector<const Execution*> eptr = batch.pointers();

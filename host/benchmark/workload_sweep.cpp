@@ -8,20 +8,12 @@ namespace cadmate::bench {
 
 WorkloadResult sweep_workload(const BenchOptions& o, const BenchInputs& in, const DeviceChoice& device) {
     // Executions first, off the clock: this workload is the sweeps alone.
-    std::vector<const Assembly*> assemblies;
-    std::vector<Execution> executions;
-    for (const RolloutRecord& rec : in.records) {
-        const Assembly* a = rec.error.empty() ? in.dataset.find(rec.assembly) : nullptr;
-        if (!a) continue;
-        assemblies.push_back(a);
-        executions.push_back(execute_rollout(*a, parse_record(rec)));
-    }
-    std::vector<const Execution*> eptr;
+    const ExecutedBatch batch = execute_for_sweeps(in.dataset, in.records);
+    const std::vector<const Assembly*>& assemblies = batch.assemblies;
+    const std::vector<Execution>& executions = batch.executions;
+    const std::vector<const Execution*> eptr = batch.pointers();
     size_t moves = 0;
-    for (const Execution& e : executions) {
-        eptr.push_back(&e);
-        moves += e.moves.size();
-    }
+    for (const Execution& e : executions) moves += e.moves.size();
 
     GeometryCache cache;
     SweepTotals totals;

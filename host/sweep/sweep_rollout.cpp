@@ -183,4 +183,22 @@ BatchSweepFunction make_batch_sweep_function(bool on_gpu, GeometryCache& cache, 
                   : make_cpu_batch_sweep_function(cache, options, totals);
 }
 
+std::vector<const Execution*> ExecutedBatch::pointers() const {
+    std::vector<const Execution*> p;
+    p.reserve(executions.size());
+    for (const Execution& e : executions) p.push_back(&e);
+    return p;
+}
+
+ExecutedBatch execute_for_sweeps(const Dataset& dataset, const std::vector<RolloutRecord>& records) {
+    ExecutedBatch b;
+    for (const RolloutRecord& rec : records) {
+        const Assembly* a = rec.error.empty() ? dataset.find(rec.assembly) : nullptr;
+        if (!a) continue;
+        b.assemblies.push_back(a);
+        b.executions.push_back(execute_rollout(*a, parse_record(rec)));
+    }
+    return b;
+}
+
 }  // namespace cadmate

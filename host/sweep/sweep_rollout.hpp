@@ -5,7 +5,9 @@
 
 #include <atomic>
 #include <memory>
+#include <vector>
 
+#include "execute/execute.hpp"
 #include "score/batch.hpp"
 #include "sweep/sweep.hpp"
 
@@ -57,5 +59,15 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
 // One of the two above: the GPU engine's when on_gpu, else the CPU engine's.
 BatchSweepFunction make_batch_sweep_function(bool on_gpu, GeometryCache& cache, const SweepOptions& options,
                                              SweepTotals* totals);
+
+// Records executed into a batch sweep function's inputs, for callers that sweep without
+// scoring (the sweep workload, the batch functions' tests): the assembly and execution of
+// every record that parsed and names a known assembly, in record order.
+struct ExecutedBatch {
+    std::vector<const Assembly*> assemblies;
+    std::vector<Execution> executions;
+    std::vector<const Execution*> pointers() const;  // into `executions`: valid while it lives
+};
+ExecutedBatch execute_for_sweeps(const Dataset& dataset, const std::vector<RolloutRecord>& records);
 
 }  // namespace cadmate
