@@ -9,7 +9,7 @@ namespace {
 
 // One per thread, reused across tries: a new try bumps the stamp instead of clearing.
 struct ThreadCache {
-    std::vector<hd::SweptBall> node;
+    std::vector<hd::SweptBox> node;
     std::vector<uint32_t> node_stamp;
     std::vector<hd::SweptTri> tri;
     std::vector<uint32_t> tri_stamp;

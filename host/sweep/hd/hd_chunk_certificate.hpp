@@ -78,18 +78,18 @@ struct SweptTri {
     V3 lo, hi;  // box of the six
 };
 
-// A BVH node of X over the chunk: every surface point under it, at every s, is within reach
-// of mid.
-struct SweptBall {
-    V3 mid;
-    double reach;
+// A BVH node of X over the chunk: every surface point under it, at every s, lies in this
+// box (Y's frame). A box, not a ball: the nodes of long thin triangles (a rod's sides) are
+// far longer than wide, and a ball around one meets every leaf of Y along the rod.
+struct SweptBox {
+    V3 lo, hi;
 };
 
 // Optional per-thread cache of X's swept nodes and triangles for one chunk try (entries whose
 // stamp is `stamp` are valid; a new try bumps the stamp instead of clearing). The CPU sweep
 // keeps one per thread; the GPU passes none and recomputes.
 struct SweptCache {
-    SweptBall* node;
+    SweptBox* node;
     uint32_t* node_stamp;  // X.num_nodes each
     SweptTri* tri;
     uint32_t* tri_stamp;  // X.num_tri each
@@ -174,7 +174,7 @@ CADMATE_HD bool quickly_apart(const V3 p[3], const SweptTri& s, double r) {
 // Walks the BVH of `walked`: ball(node, &reach) gives a point in `other`'s frame and a reach
 // that holds the node's surface all chunk long. A node that other's surface stays beyond
 // (capped query first; the true closest point only for the side) is outside at every s, or,
-// wholly inside, no proof; a near leaf must pass leaf(node, the nearest triangle of other).
+// wholly inside, no proof; every leaf reached must pass leaf(node, its point).
 template <class Ball, class Leaf>
 CADMATE_HD bool walk_near(const GeomView& walked, const GeomView& other, Ball&& ball, Leaf&& leaf) {
     // Each entry carries its parent's nearest triangle of other: its distance from the node's
@@ -189,6 +189,12 @@ CADMATE_HD bool walk_near(const GeomView& walked, const GeomView& other, Ball&& 
         const uint32_t parent_hit = near[sp];
         double reach;
         const V3 x = ball(n, &reach);
+        // A leaf lists the other surface near it anyway (and takes its hint from that list):
+        // no closest-point query of its own.
+        if (n.leaf()) {
+            if (!leaf(n, x)) return false;
+            continue;
+        }
         Hit hit = closest_point(other, x, reach);
         if (hit.tri == UINT32_MAX) {
             if (parent_hit != UINT32_MAX) {
@@ -200,15 +206,23 @@ CADMATE_HD bool walk_near(const GeomView& walked, const GeomView& other, Ball&& 
             if (inside_given_closest(other, x, hit)) return false;  // wholly inside: no proof
             continue;                                                // wholly outside at every s
         }
-        if (n.leaf()) {
-            if (!leaf(n, hit.tri)) return false;
-            continue;
-        }
         if (sp + 2 > kBvhStack) return false;
         stack[sp] = n.first, near[sp++] = hit.tri;
         stack[sp] = n.first + 1, near[sp++] = hit.tri;
     }
     return true;
+}
+
+// The listed triangle of g nearest x (UINT32_MAX when none is listed): a leaf's hint, the
+// way out first tried and the point that decides a moved patch's side.
+CADMATE_HD uint32_t nearest_listed(const GeomView& g, const uint32_t* tris, uint32_t count, V3 x) {
+    uint32_t best = UINT32_MAX;
+    double best_d = 1e300;
+    for (uint32_t k = 0; k < count; ++k) {
+        const double d = point_triangle_distance(x, vert(g, tris[k], 0), vert(g, tris[k], 1), vert(g, tris[k], 2));
+        if (d < best_d) best_d = d, best = tris[k];
+    }
+    return best;
 }
 
 // clear(group) holds for every connected group of the leaf's triangles.
@@ -270,11 +284,11 @@ public:
             // c0-c1 (rigid motion keeps it within rho of the centre at both ends).
             *reach = 0.5 * norm(c1 - c0) + 0.5 * norm(hi - lo) + m_.mu;
             return 0.5 * (c0 + c1);
-        }, [&](const BvhNode& n, uint32_t hint) { return leaf(n, hint); });
+        }, [&](const BvhNode& n, V3 x) { return leaf(n, x); });
     }
 
 private:
-    CADMATE_HD bool leaf(const BvhNode& n, uint32_t hint) {
+    CADMATE_HD bool leaf(const BvhNode& n, V3 x) {
         if (n.count > kMaxLeaf) return false;
         const uint32_t* tris = X_.prims + n.first;
         SweptTri st[kMaxLeaf];
@@ -299,7 +313,9 @@ private:
                 near_[near_count_++] = t;
                 return true;
             });
-        return listed && every_group(X_, tris, n.count, [&](uint32_t group) { return group_clear(st, n.count, group, hint); });
+        if (!listed) return false;
+        const uint32_t hint = nearest_listed(Y_, near_, near_count_, x);
+        return every_group(X_, tris, n.count, [&](uint32_t group) { return group_clear(st, n.count, group, hint); });
     }
 
     // The triangles of one connected group, moved by a common v, miss Y's surface all chunk
@@ -368,7 +384,7 @@ public:
             // rho + travel from it at s0 never meets it in the chunk and keeps its side.
             *reach = 0.5 * norm(hi - lo) + m_.travel;
             return to_moving(0.5 * (lo + hi));
-        }, [&](const BvhNode& n, uint32_t hint) { return leaf(n, hint); });
+        }, [&](const BvhNode& n, V3 x) { return leaf(n, x); });
     }
 
 private:
@@ -376,13 +392,17 @@ private:
 
     // X's nodes and triangles over the chunk: from the cache when there is one (every leaf of
     // Y near X walks X's BVH again), else computed on the spot (the GPU: no per-thread room).
-    CADMATE_HD SweptBall swept_node(uint32_t ni) const {
+    CADMATE_HD SweptBox swept_node(uint32_t ni) const {
         if (cache_ && cache_->node_stamp[ni] == cache_->stamp) return cache_->node[ni];
         const BvhNode& b = X_.nodes[ni];
         const V3 blo{b.lo[0], b.lo[1], b.lo[2]}, bhi{b.hi[0], b.hi[1], b.hi[2]};
-        const V3 c = 0.5 * (blo + bhi);
+        const V3 c = 0.5 * (blo + bhi), h = 0.5 * (bhi - blo);
+        // The node's box at s0 and at s1 (centre moved, half-widths |R| h); a point's path
+        // between them stays within mu of its end-to-end segment, inside their joint box.
         const V3 c0 = m_.R0 * c + m_.t0, c1 = m_.R1 * c + m_.t1;
-        const SweptBall s{0.5 * (c0 + c1), 0.5 * norm(c1 - c0) + 0.5 * norm(bhi - blo) + m_.mu};
+        const V3 h0 = abs_times(m_.R0, h), h1 = abs_times(m_.R1, h);
+        const V3 grow{m_.mu, m_.mu, m_.mu};
+        const SweptBox s{vmin(c0 - h0, c1 - h1) - grow, vmax(c0 + h0, c1 + h1) + grow};
         if (cache_) cache_->node[ni] = s, cache_->node_stamp[ni] = cache_->stamp;
         return s;
     }
@@ -393,7 +413,7 @@ private:
         return s;
     }
 
-    CADMATE_HD bool leaf(const BvhNode& n, uint32_t hint) {
+    CADMATE_HD bool leaf(const BvhNode& n, V3 x) {
         if (n.count > kMaxLeaf) return false;
         const uint32_t* tris = Y_.prims + n.first;
         V3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
@@ -405,8 +425,8 @@ private:
         const bool listed = visit_bvh(
             X_,
             [&](uint32_t ni, const BvhNode&) {
-                const SweptBall b = swept_node(ni);
-                return !boxes_apart(lo, hi, b.mid, b.mid, b.reach + grow);
+                const SweptBox b = swept_node(ni);
+                return !boxes_apart(lo, hi, b.lo, b.hi, grow);
             },
             [&](uint32_t t) {
                 const SweptTri s = swept_tri(t);
@@ -421,7 +441,9 @@ private:
                 near_[near_count_++] = t;
                 return true;
             });
-        return listed && every_group(Y_, tris, n.count, [&](uint32_t group) { return group_clear(tris, n.count, group, hint); });
+        if (!listed) return false;
+        const uint32_t hint = nearest_listed(X_, near_, near_count_, x);
+        return every_group(Y_, tris, n.count, [&](uint32_t group) { return group_clear(tris, n.count, group, hint); });
     }
 
     CADMATE_HD bool group_clear(const uint32_t* tris, uint32_t count, uint32_t group, uint32_t hint) {

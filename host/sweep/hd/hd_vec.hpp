@@ -58,6 +58,12 @@ CADMATE_HD V3 operator*(const M3& R, V3 x) {
     return {R.m[0] * x.x + R.m[1] * x.y + R.m[2] * x.z, R.m[3] * x.x + R.m[4] * x.y + R.m[5] * x.z,
             R.m[6] * x.x + R.m[7] * x.y + R.m[8] * x.z};
 }
+// |R| x (entrywise absolute R): the half-widths of a box of half-widths x turned by R.
+CADMATE_HD V3 abs_times(const M3& R, V3 x) {
+    return {fabs(R.m[0]) * x.x + fabs(R.m[1]) * x.y + fabs(R.m[2]) * x.z,
+            fabs(R.m[3]) * x.x + fabs(R.m[4]) * x.y + fabs(R.m[5]) * x.z,
+            fabs(R.m[6]) * x.x + fabs(R.m[7]) * x.y + fabs(R.m[8]) * x.z};
+}
 CADMATE_HD M3 transpose(const M3& R) { return {{R.m[0], R.m[3], R.m[6], R.m[1], R.m[4], R.m[7], R.m[2], R.m[5], R.m[8]}}; }
 CADMATE_HD M3 operator*(const M3& A, const M3& B) {
     M3 C;
