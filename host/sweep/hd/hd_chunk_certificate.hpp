@@ -22,8 +22,9 @@
 //    number is constant off the surface, also as the surface moves), and one point outside at
 //    one s puts all of it outside at every s: every point of the patch is within |v| of free
 //    space, its depth at most |v|;
-//  - BVH nodes whose swept ball stays farther than its radius from the other surface, with
-//    its centre outside, are outside at every s and are not opened.
+//  - inner BVH nodes whose swept ball stays farther than its radius from the other surface,
+//    with its centre outside, are outside at every s and are not opened; a leaf reached is
+//    always decided by its near list (an empty one: its side alone).
 // Any failure only means no certificate: the sweep then tests the pose as before.
 #pragma once
 
@@ -172,7 +173,7 @@ CADMATE_HD bool quickly_apart(const V3 p[3], const SweptTri& s, double r) {
 }
 
 // Walks the BVH of `walked`: ball(node, &reach) gives a point in `other`'s frame and a reach
-// that holds the node's surface all chunk long. A node that other's surface stays beyond
+// that holds the node's surface all chunk long. An inner node that other's surface stays beyond
 // (capped query first; the true closest point only for the side) is outside at every s, or,
 // wholly inside, no proof; every leaf reached must pass leaf(node, its point).
 template <class Ball, class Leaf>
@@ -213,8 +214,9 @@ CADMATE_HD bool walk_near(const GeomView& walked, const GeomView& other, Ball&& 
     return true;
 }
 
-// The listed triangle of g nearest x (UINT32_MAX when none is listed): a leaf's hint, the
-// way out first tried and the point that decides a moved patch's side.
+// The listed triangle of g nearest x (UINT32_MAX when none is listed): a leaf's hint, whose
+// normal is the way out tried first and whose distance caps the query that decides a moved
+// patch's side (any triangle is a sound cap; a near one prunes most).
 CADMATE_HD uint32_t nearest_listed(const GeomView& g, const uint32_t* tris, uint32_t count, V3 x) {
     uint32_t best = UINT32_MAX;
     double best_d = 1e300;
