@@ -105,6 +105,22 @@ std::vector<Case> synthetic_cases() {
     };
 }
 
+// The hierarchical winding number (dipole terms for nodes beyond 2 radii) against the exact
+// sum on every probe point: inside() of a part without the shortcut rests on it. Off the
+// surface of a closed mesh the exact value is an integer, so an error under 0.25 keeps every
+// answer on its side of 0.5 with 0.25 to spare (2026-12-18: at most 0.047 on these meshes,
+// 0.157 over the real set's 43 parts that go without the shortcut, bench/RESULTS.md).
+void expect_hierarchical_near_exact(const PartGeometry& g, const std::string& what, uint64_t seed, int random_count) {
+    double worst = 0;
+    size_t n = 0;
+    for (const Vec3& p : probe_points(g, seed, random_count)) {
+        worst = std::max(worst, std::abs(winding_number(g, p) - winding_number_exact(g, p)));
+        ++n;
+    }
+    EXPECT_GT(n, size_t(random_count)) << what;
+    EXPECT_LT(worst, 0.25) << what;
+}
+
 }  // namespace
 
 TEST(InsideNess, SelfCheckKeepsTheShortcutExactlyOnCleanSolids) {
@@ -191,5 +207,16 @@ TEST(InsideNess, RealPartsAgreeWithTheExactWindingNumber) {
         EXPECT_TRUE(g->watertight) << what;
         EXPECT_EQ(g->closed, c.shortcut) << what;
         EXPECT_GT(expect_inside_is_exact(*g, what, 13, 600), 400u) << what;
+        expect_hierarchical_near_exact(*g, what, 19, 200);
     }
+}
+
+// On every case above, and a finer tube (more levels of dipoles).
+TEST(InsideNess, HierarchicalWindingNumberIsNearTheExactSum) {
+    std::vector<Case> cases = synthetic_cases();
+    Mesh cracked = box(1.0, 1.0, 1.0);
+    cracked.triangles.pop_back();
+    cases.push_back({"cracked box", cracked, false});
+    cases.push_back({"fine tube", tube(0.5, 0.3, 0.8, 256), true});
+    for (const Case& c : cases) expect_hierarchical_near_exact(*build_part_geometry(c.mesh), c.name, 17, 500);
 }
