@@ -194,6 +194,8 @@ TEST(InsideNess, RealPartsAgreeWithTheExactWindingNumber) {
         {"automate_isaacgymenvs/00175", "Part_1", false}, {"automate_isaacgymenvs/00726", "Part_1", false},
         {"ikea_furniture_clvrai/bookcase_expedit_0373", "Part_8", true},
         {"ikea_furniture_clvrai/bookcase_expedit_0373", "Part_9", false},
+        // Passes the sampled self-check; two pairs of its triangles cross (the crossing test).
+        {"furniture_bench/lamp", "Part_2", false},
     };
     for (const RealCase& c : cases) {
         std::vector<std::string> warnings;
@@ -219,4 +221,30 @@ TEST(InsideNess, HierarchicalWindingNumberIsNearTheExactSum) {
     cases.push_back({"cracked box", cracked, false});
     cases.push_back({"fine tube", tube(0.5, 0.3, 0.8, 256), true});
     for (const Case& c : cases) expect_hierarchical_near_exact(*build_part_geometry(c.mesh), c.name, 17, 500);
+}
+
+// furniture_bench/lamp Part_2 is closed and consistently oriented, passes the sampled
+// self-check, and crosses itself in two pairs of triangles. Before the crossing test this
+// point, 0.096 from the part and outside it (exact winding number 0), read as inside: its
+// closest feature is a sharp edge of the crossing region, whose pseudo-normal points the
+// wrong way. In a pair test it would have been a surface point 0.096 deep.
+TEST(InsideNess, CrossingSurfacesLoseTheShortcut) {
+    const fs::path dir = fs::path(CADMATE_REAL_DATA_DIR).lexically_normal() / "furniture_bench" / "lamp";
+    if (!fs::is_directory(dir)) GTEST_SKIP() << "real data folder " << dir << " not found; skipping";
+    std::vector<std::string> warnings;
+    const Assembly a = load_assembly(dir.string(), warnings);
+    const Part* part = nullptr;
+    for (const Part& p : a.parts)
+        if (p.id == "Part_2") part = &p;
+    ASSERT_NE(part, nullptr);
+    const auto g = build_part_geometry(*part->mesh);
+    ASSERT_TRUE(g->watertight);
+    EXPECT_FALSE(g->closed);
+    const Vec3 p(2.3597, -0.0423562, 0.463196);
+    EXPECT_NEAR(winding_number_exact(*g, p), 0.0, 1e-6);
+    EXPECT_NEAR(brute_distance(*g, p), 0.0964, 1e-4);
+    EXPECT_FALSE(inside(*g, p));
+    EXPECT_EQ(depth_inside(*g, p), 0.0);
+    // Clean solids, a hollow one among them, have no crossing: they keep the shortcut (the
+    // first test), and so do the synthetic workload's parts (geometry_fingerprint unchanged).
 }

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <unordered_map>
 
+#include "sweep/hd/hd_pair_test.hpp"  // kSeparationTau
 #include "sweep/surface_queries.hpp"
 
 namespace cadmate {
@@ -125,6 +126,37 @@ void compute_deep_points(PartGeometry& g) {
             if ((d.p - c.p).norm() < d.depth) far = false;
         if (far) g.deep.push_back(c);
     }
+}
+
+// The pseudo-normal sign is the winding number's only on a surface that does not cross
+// itself (Baerentzen & Aanaes 2005 assume a manifold without self-intersections); a closed,
+// consistently oriented mesh can still pass through itself, and the sampled self-check below
+// misses crossings that are small (furniture_bench/lamp Part_2: two pairs of triangles, and a
+// point 0.1 outside the part read as inside). Any two triangles that share no vertex and are
+// not provably disjoint (separating axes, the sweep's rounding margin) count as a crossing;
+// pairs sharing a vertex are left to the sampled check. Too many candidates for one triangle
+// (a degenerate pile-up) counts as a crossing too.
+bool surface_crosses_itself(const PartGeometry& g) {
+    constexpr size_t kMaxCandidates = 4096;
+    std::atomic<bool> crosses{false};
+    tbb::parallel_for(size_t(0), g.tri.size(), [&](size_t t) {
+        if (crosses.load(std::memory_order_relaxed)) return;
+        const auto& a = g.tri[t];
+        std::vector<uint32_t> near;
+        if (!triangles_touching(g, g.v[a[0]], g.v[a[1]], g.v[a[2]], hd::kSeparationTau, near, kMaxCandidates)) {
+            crosses = true;
+            return;
+        }
+        for (uint32_t u : near) {
+            if (u <= t) continue;  // each pair once
+            const auto& b = g.tri[u];
+            bool shares = false;
+            for (uint32_t i : a)
+                for (uint32_t j : b) shares |= i == j;
+            if (!shares) crosses = true;
+        }
+    });
+    return crosses;
 }
 
 // The pseudo-normal shortcut must agree with the winding number; a mesh that is closed by
@@ -279,6 +311,7 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
     if (!g->tri.empty()) {
         compute_moments(*g);
         compute_slabs(*g);
+        if (g->closed && surface_crosses_itself(*g)) g->closed = false;
         self_check_inside(*g);
         compute_deep_points(*g);
     }
