@@ -2,6 +2,8 @@
 // passes, in both modes; its trajectories satisfy initial + sum(trajectory) == final.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "data/embedded_default.hpp"
 #include "execute/execute.hpp"
 #include "score/rewards.hpp"
@@ -32,4 +34,25 @@ TEST(SynthGroundTruth, EveryAssemblyScoresOneInBothModes) {
             EXPECT_TRUE(s.passed) << a.id;
         }
     }
+}
+
+// rollouts_around_gt edits the GT's text and its first and last moves; an assembly with no
+// movable part (FurnitureBench's, which come without an order) has none to edit: it gets no
+// lines, and the assemblies beside it get theirs (this used to throw out of the whole call).
+TEST(SynthGroundTruth, RolloutsAroundGtSkipAssembliesWithoutMovableParts) {
+    SynthOptions so;
+    so.seed = 5;
+    so.count = 1;
+    so.min_parts = so.max_parts = 3;
+    Assembly movable = synth_assembly(so, 0), still = movable;
+    still.id = "no-order";
+    still.order.clear();
+    still.has_order = false;
+    Dataset ds;
+    ds.assemblies = {still, movable};
+    ds.reindex();
+    const std::vector<std::string> lines = rollouts_around_gt(ds, 16, 1);
+    ASSERT_EQ(lines.size(), 16u);
+    for (const std::string& l : lines) EXPECT_EQ(nlohmann::json::parse(l).at("assembly"), movable.id);
+    EXPECT_EQ(nlohmann::json::parse(lines[0]).at("text"), gt_plain_text(movable));
 }

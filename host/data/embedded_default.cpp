@@ -65,6 +65,8 @@ std::vector<std::string> rollouts_around_gt(const Dataset& dataset, size_t per_a
     Rng rng(seed ^ 0x5eedULL);
     std::vector<std::string> lines;
     for (const Assembly& a : dataset.assemblies) {
+        // Every kind below edits the GT's text or its first or last move.
+        if (a.order.empty()) continue;
         for (size_t rep = 0; rep * 8 < per_assembly; ++rep) {
             const auto gt = gt_moves(a);
             int k = int(rep * 8);

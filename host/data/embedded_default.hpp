@@ -23,7 +23,8 @@ EmbeddedDefault make_embedded_default();
 // Rollouts JSONL lines around the GT of every assembly (needs order and trajectories), in
 // blocks of eight kinds: exact plain, exact cot, small noise, large noise, a bad number,
 // a missing part, cot with a broken turn and a base selection, plain with chatter and a
-// duplicate selection. `per_assembly` is rounded up to a multiple of 8.
+// duplicate selection. `per_assembly` is rounded up to a multiple of 8. An assembly with no
+// movable part (an empty assembly order: nothing to roll out) gets no lines.
 std::vector<std::string> rollouts_around_gt(const Dataset& dataset, size_t per_assembly, uint64_t seed);
 
 // The GT rollout of an assembly in the given mode: its order and trajectories, as text.

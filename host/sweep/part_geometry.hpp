@@ -37,7 +37,7 @@ struct PartGeometry {
     // Every edge shared by exactly two triangles in opposite directions: the winding number is
     // an integer, constant on each connected piece of space off the surface.
     bool watertight = false;
-    bool closed = false;                 // watertight and self-checked: inside-ness by pseudo-normals
+    bool closed = false;                 // watertight, not crossing itself, self-checked: inside-ness by pseudo-normals
     Bvh bvh;
     std::vector<WindingMoment> moments;  // parallel to bvh.nodes
     std::vector<hd::NodeSlab> slabs;     // parallel to bvh.nodes (touched-triangle pruning)
