@@ -134,27 +134,29 @@ void compute_deep_points(PartGeometry& g) {
 // misses crossings that are small (furniture_bench/lamp Part_2: two pairs of triangles, and a
 // point 0.1 outside the part read as inside). Any two triangles that share no vertex and are
 // not provably disjoint (separating axes, the sweep's rounding margin) count as a crossing;
-// pairs sharing a vertex are left to the sampled check. Too many candidates for one triangle
-// (a degenerate pile-up) counts as a crossing too.
+// pairs sharing a vertex are left to the sampled check (and skipped before the axis test:
+// they are most of the candidates).
 bool surface_crosses_itself(const PartGeometry& g) {
-    constexpr size_t kMaxCandidates = 4096;
+    const hd::GeomView gv = view(g);
     std::atomic<bool> crosses{false};
-    tbb::parallel_for(size_t(0), g.tri.size(), [&](size_t t) {
+    tbb::parallel_for(uint32_t(0), gv.num_tri, [&](uint32_t t) {
         if (crosses.load(std::memory_order_relaxed)) return;
-        const auto& a = g.tri[t];
-        std::vector<uint32_t> near;
-        if (!triangles_touching(g, g.v[a[0]], g.v[a[1]], g.v[a[2]], hd::kSeparationTau, near, kMaxCandidates)) {
-            crosses = true;
-            return;
-        }
-        for (uint32_t u : near) {
-            if (u <= t) continue;  // each pair once
-            const auto& b = g.tri[u];
-            bool shares = false;
-            for (uint32_t i : a)
-                for (uint32_t j : b) shares |= i == j;
-            if (!shares) crosses = true;
-        }
+        const hd::Tri3& a = gv.tri[t];
+        hd::QueryTriangle q;
+        q.set(gv.v[a.i[0]], gv.v[a.i[1]], gv.v[a.i[2]], hd::kSeparationTau);
+        hd::visit_bvh(
+            gv, [&](uint32_t ni, const BvhNode& n) { return q.may_touch(n, gv.slabs ? &gv.slabs[ni] : nullptr); },
+            [&](uint32_t u) {
+                if (u <= t) return true;  // each pair once
+                const hd::Tri3& b = gv.tri[u];
+                for (uint32_t i : a.i)
+                    for (uint32_t j : b.i)
+                        if (i == j) return true;
+                const hd::V3 s[3] = {gv.v[b.i[0]], gv.v[b.i[1]], gv.v[b.i[2]]};
+                if (!q.touches(s, hd::kSeparationTau)) return true;
+                crosses = true;
+                return false;
+            });
     });
     return crosses;
 }
