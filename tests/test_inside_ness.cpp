@@ -1,6 +1,7 @@
 // Inside-ness as the engine answers it (SPEC 5: generalised winding number >= 0.5), against
 // the exact winding number (a solid-angle sum over every triangle): the pseudo-normal
-// shortcut where the build's self-check kept it, the hierarchical winding number elsewhere.
+// shortcut where the build's crossing test and self-check kept it, the hierarchical winding
+// number elsewhere.
 // On clean solids the shortcut must survive the check; on meshes that are closed by their
 // edges but are not clean solids (inside out, nested or overlapping shells) it must not,
 // and either way every answer must be the exact winding number's. Then the deep points that
@@ -34,6 +35,23 @@ Mesh merged(Mesh a, const Mesh& b, const Eigen::Vector3f& shift = Eigen::Vector3
     for (const auto& v : b.vertices) a.vertices.push_back(v + shift);
     for (const auto& t : b.triangles) a.triangles.push_back({t[0] + off, t[1] + off, t[2] + off});
     return a;
+}
+
+// A unit box with one triangle missing: a crack, so not closed by its edges.
+Mesh cracked_box() {
+    Mesh m = box(1.0, 1.0, 1.0);
+    m.triangles.pop_back();
+    return m;
+}
+
+// The geometry of one part of a real assembly (nullptr and a test failure when it is missing).
+std::shared_ptr<const PartGeometry> real_part_geometry(const fs::path& assembly_dir, const std::string& part_id) {
+    std::vector<std::string> warnings;
+    const Assembly a = load_assembly(assembly_dir.string(), warnings);
+    for (const Part& p : a.parts)
+        if (p.id == part_id) return build_part_geometry(*p.mesh);
+    ADD_FAILURE() << assembly_dir << " has no " << part_id;
+    return nullptr;
 }
 
 double brute_distance(const PartGeometry& g, const Vec3& p) {
@@ -135,9 +153,7 @@ TEST(InsideNess, SelfCheckKeepsTheShortcutExactlyOnCleanSolids) {
 // A mesh that is not closed by its edges never takes the shortcut, and the hierarchical
 // winding number still gives the exact one's answer away from the crack.
 TEST(InsideNess, OpenMeshesUseTheWindingNumber) {
-    Mesh m = box(1.0, 1.0, 1.0);
-    m.triangles.pop_back();  // one triangle of a face missing: a crack
-    const auto g = build_part_geometry(m);
+    const auto g = build_part_geometry(cracked_box());
     EXPECT_FALSE(g->watertight);
     EXPECT_FALSE(g->closed);
     EXPECT_GT(expect_inside_is_exact(*g, "cracked box", 11, 1500), 1000u);
@@ -145,9 +161,7 @@ TEST(InsideNess, OpenMeshesUseTheWindingNumber) {
 
 TEST(InsideNess, DeepPointsAreInsideAtTheirBruteForceDepthAndApart) {
     std::vector<Case> cases = synthetic_cases();
-    Mesh cracked = box(1.0, 1.0, 1.0);
-    cracked.triangles.pop_back();
-    cases.push_back({"cracked box", cracked, false});
+    cases.push_back({"cracked box", cracked_box(), false});
     for (const Case& c : cases) {
         const auto g = build_part_geometry(c.mesh);
         // Inside out, no point has winding number >= 0.5: nothing is inside, nothing is deep.
@@ -198,13 +212,8 @@ TEST(InsideNess, RealPartsAgreeWithTheExactWindingNumber) {
         {"furniture_bench/lamp", "Part_2", false},
     };
     for (const RealCase& c : cases) {
-        std::vector<std::string> warnings;
-        const Assembly a = load_assembly((root / c.assembly).string(), warnings);
-        const Part* part = nullptr;
-        for (const Part& p : a.parts)
-            if (p.id == c.part) part = &p;
-        ASSERT_NE(part, nullptr) << c.assembly << " " << c.part;
-        const auto g = build_part_geometry(*part->mesh);
+        const auto g = real_part_geometry(root / c.assembly, c.part);
+        ASSERT_NE(g, nullptr);
         const std::string what = std::string(c.assembly) + " " + c.part;
         EXPECT_TRUE(g->watertight) << what;
         EXPECT_EQ(g->closed, c.shortcut) << what;
@@ -216,9 +225,7 @@ TEST(InsideNess, RealPartsAgreeWithTheExactWindingNumber) {
 // On every case above, and a finer tube (more levels of dipoles).
 TEST(InsideNess, HierarchicalWindingNumberIsNearTheExactSum) {
     std::vector<Case> cases = synthetic_cases();
-    Mesh cracked = box(1.0, 1.0, 1.0);
-    cracked.triangles.pop_back();
-    cases.push_back({"cracked box", cracked, false});
+    cases.push_back({"cracked box", cracked_box(), false});
     cases.push_back({"fine tube", tube(0.5, 0.3, 0.8, 256), true});
     for (const Case& c : cases) expect_hierarchical_near_exact(*build_part_geometry(c.mesh), c.name, 17, 500);
 }
@@ -231,13 +238,8 @@ TEST(InsideNess, HierarchicalWindingNumberIsNearTheExactSum) {
 TEST(InsideNess, CrossingSurfacesLoseTheShortcut) {
     const fs::path dir = fs::path(CADMATE_REAL_DATA_DIR).lexically_normal() / "furniture_bench" / "lamp";
     if (!fs::is_directory(dir)) GTEST_SKIP() << "real data folder " << dir << " not found; skipping";
-    std::vector<std::string> warnings;
-    const Assembly a = load_assembly(dir.string(), warnings);
-    const Part* part = nullptr;
-    for (const Part& p : a.parts)
-        if (p.id == "Part_2") part = &p;
-    ASSERT_NE(part, nullptr);
-    const auto g = build_part_geometry(*part->mesh);
+    const auto g = real_part_geometry(dir, "Part_2");
+    ASSERT_NE(g, nullptr);
     ASSERT_TRUE(g->watertight);
     EXPECT_FALSE(g->closed);
     const Vec3 p(2.3597, -0.0423562, 0.463196);
