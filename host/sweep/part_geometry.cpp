@@ -8,7 +8,7 @@
 #include <cstddef>
 #include <unordered_map>
 
-#include "sweep/hd/hd_pair_test.hpp"  // kSeparationTau
+#include "sweep/hd/hd_queries.hpp"
 #include "sweep/surface_queries.hpp"
 
 namespace cadmate {
@@ -142,21 +142,18 @@ bool surface_crosses_itself(const PartGeometry& g) {
     tbb::parallel_for(uint32_t(0), gv.num_tri, [&](uint32_t t) {
         if (crosses.load(std::memory_order_relaxed)) return;
         const hd::Tri3& a = gv.tri[t];
-        hd::QueryTriangle q;
-        q.set(gv.v[a.i[0]], gv.v[a.i[1]], gv.v[a.i[2]], hd::kSeparationTau);
-        hd::visit_bvh(
-            gv, [&](uint32_t ni, const BvhNode& n) { return q.may_touch(n, gv.slabs ? &gv.slabs[ni] : nullptr); },
-            [&](uint32_t u) {
-                if (u <= t) return true;  // each pair once
-                const hd::Tri3& b = gv.tri[u];
-                for (uint32_t i : a.i)
-                    for (uint32_t j : b.i)
-                        if (i == j) return true;
-                const hd::V3 s[3] = {gv.v[b.i[0]], gv.v[b.i[1]], gv.v[b.i[2]]};
-                if (!q.touches(s, hd::kSeparationTau)) return true;
-                crosses = true;
-                return false;
-            });
+        const auto skip = [&](uint32_t u) {
+            if (u <= t) return true;  // each pair once
+            for (uint32_t i : a.i)
+                for (uint32_t j : gv.tri[u].i)
+                    if (i == j) return true;  // neighbours touch by construction
+            return false;
+        };
+        hd::visit_triangles_touching(gv, gv.v[a.i[0]], gv.v[a.i[1]], gv.v[a.i[2]], hd::kSeparationTau, skip,
+                                     [&](uint32_t) {
+                                         crosses = true;
+                                         return false;
+                                     });
     });
     return crosses;
 }

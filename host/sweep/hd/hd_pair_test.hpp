@@ -44,8 +44,6 @@ struct PairResult {
 
 namespace cadmate::hd {
 
-// Rounding margin of the separating-axis test, far below delta: coordinates are O(1-10).
-constexpr double kSeparationTau = 1e-9;
 // Shift of the touching-patch certificate, in units of eps: the depth bound it proves.
 constexpr double kShift = 1.0;
 // Clearance (in sweep steps) worth refining a separation bound for.

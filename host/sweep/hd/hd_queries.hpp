@@ -10,6 +10,8 @@
 namespace cadmate::hd {
 
 constexpr int kBvhStack = 128;  // Embree's builder is capped at depth 64
+// Rounding margin of the separating-axis test, far below delta: coordinates are O(1-10).
+constexpr double kSeparationTau = 1e-9;
 
 struct Hit {
     double dist = 1e300;  // distance to the closest surface point (1e300: none within the cap)
@@ -356,18 +358,32 @@ struct QueryTriangle {
     }
 };
 
-// Writes to out every triangle of g not provably disjoint from (a, b, c); false once more
-// than max_count would be listed (out holds at least max_count entries). On a watertight
-// mesh an empty list means the winding number is the same at every point of (a, b, c).
-CADMATE_HD bool triangles_touching(const GeomView& g, V3 a, V3 b, V3 c, double tau, uint32_t* out, uint32_t* count,
-                                   uint32_t max_count) {
+// Calls on_touch(i) for every triangle i of g not provably disjoint from (a, b, c), in BVH
+// order, except those skip(i) names (dropped before the axis test, so skipping costs
+// nothing); false as soon as on_touch returns false.
+template <class Skip, class OnTouch>
+CADMATE_HD bool visit_triangles_touching(const GeomView& g, V3 a, V3 b, V3 c, double tau, Skip&& skip,
+                                         OnTouch&& on_touch) {
     QueryTriangle q;
     q.set(a, b, c, tau);
     return visit_bvh(
         g, [&](uint32_t ni, const BvhNode& n) { return q.may_touch(n, g.slabs ? &g.slabs[ni] : nullptr); },
         [&](uint32_t i) {
+            if (skip(i)) return true;
             const V3 s[3] = {vert(g, i, 0), vert(g, i, 1), vert(g, i, 2)};
             if (!q.touches(s, tau)) return true;
+            return on_touch(i);
+        });
+}
+
+// Writes to out every triangle of g not provably disjoint from (a, b, c); false once more
+// than max_count would be listed (out holds at least max_count entries). On a watertight
+// mesh an empty list means the winding number is the same at every point of (a, b, c).
+CADMATE_HD bool triangles_touching(const GeomView& g, V3 a, V3 b, V3 c, double tau, uint32_t* out, uint32_t* count,
+                                   uint32_t max_count) {
+    return visit_triangles_touching(
+        g, a, b, c, tau, [](uint32_t) { return false; },
+        [&](uint32_t i) {
             if (*count >= max_count) return false;
             out[(*count)++] = i;
             return true;
