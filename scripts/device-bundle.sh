@@ -81,17 +81,22 @@ git rev-parse HEAD > "$stage/COMMIT" 2>/dev/null || true
 git status --short > "$stage/DIRTY" 2>/dev/null || true
 ls -l "$stage/bin" "$stage/lib" "$stage/lib/compat" > "$stage/MANIFEST"
 
-rm -rf "$OUTDIR"
-mkdir -p "$OUTDIR"
-tar -C "$stage" -cf - . | xz -T"$JOBS" "$XZ_LEVEL" > "$OUTDIR/bundle.tar.xz"
-size=$(stat -c %s "$OUTDIR/bundle.tar.xz")
-cp "$stage/MANIFEST" "$OUTDIR/MANIFEST"
+# Packed inside the (ignored) build folder and moved into place at the end, so a device
+# call that carries $OUTDIR while this runs still gets the previous, whole bundle.
+packing="$B/bundle-packing"
+rm -rf "$packing"
+mkdir -p "$packing"
+tar -C "$stage" -cf - . | xz -T"$JOBS" "$XZ_LEVEL" > "$packing/bundle.tar.xz"
+size=$(stat -c %s "$packing/bundle.tar.xz")
+cp "$stage/MANIFEST" "$packing/MANIFEST"
 # The real data (../shared/data/real) for the GPU tests and the sweep stage, which
 # device-check.sh unpacks from .device/real.tar.xz: packed with the plain bundle.
 if [ "$OUTDIR" = .device ] && [ -d ../shared/data/real ]; then
-  tar -C ../shared/data/real -cf - . | xz -T"$JOBS" -6 > "$OUTDIR/real.tar.xz"
-  echo "device-bundle: $OUTDIR/real.tar.xz $(( $(stat -c %s "$OUTDIR/real.tar.xz") / 1024 / 1024 )) MiB"
+  tar -C ../shared/data/real -cf - . | xz -T"$JOBS" -6 > "$packing/real.tar.xz"
+  echo "device-bundle: $OUTDIR/real.tar.xz $(( $(stat -c %s "$packing/real.tar.xz") / 1024 / 1024 )) MiB"
 fi
+rm -rf "$OUTDIR"
+mv "$packing" "$OUTDIR"
 echo "device-bundle: $OUTDIR/bundle.tar.xz $((size / 1024 / 1024)) MiB ($size bytes):"
 cat "$stage/MANIFEST"
 if [ "$size" -gt $((LIMIT_MIB * 1024 * 1024)) ]; then
