@@ -8,6 +8,7 @@
 // probe D: each inside, at its brute-force distance to the surface, kept apart.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -210,6 +211,11 @@ TEST(InsideNess, RealPartsAgreeWithTheExactWindingNumber) {
         {"ikea_furniture_clvrai/bookcase_expedit_0373", "Part_9", false},
         // Passes the sampled self-check; two pairs of its triangles cross (the crossing test).
         {"furniture_bench/lamp", "Part_2", false},
+        // Pass the sampled self-check and the test of triangles without a common vertex; in
+        // flat caps, triangles of one fan overlap (30 and 10 such pairs, found with exact
+        // arithmetic by scripts/exact_fan_crossings.py): the fan test.
+        {"automate_isaacgymenvs/00506", "Part_0", false},
+        {"automate_isaacgymenvs/00700", "Part_0", false},
     };
     for (const RealCase& c : cases) {
         const auto g = real_part_geometry(root / c.assembly, c.part);
@@ -249,4 +255,58 @@ TEST(InsideNess, CrossingSurfacesLoseTheShortcut) {
     EXPECT_EQ(depth_inside(*g, p), 0.0);
     // Clean solids, a hollow one among them, have no crossing: they keep the shortcut (the
     // first test), and so do the synthetic workload's parts (geometry_fingerprint unchanged).
+}
+
+namespace {
+
+Mesh triangles(const std::vector<Eigen::Vector3f>& v, const std::vector<std::array<uint32_t, 3>>& t) { return Mesh{v, t}; }
+
+// A flat disc: n triangles around a centre vertex (valence n), facing +z.
+Mesh flat_fan(int n) {
+    Mesh m;
+    m.vertices.push_back(Eigen::Vector3f::Zero());
+    for (int i = 0; i < n; ++i) {
+        const double a = 2 * M_PI * i / n;
+        m.vertices.push_back(Eigen::Vector3f(float(std::cos(a)), float(std::sin(a)), 0.0f));
+    }
+    for (int i = 0; i < n; ++i) m.triangles.push_back({0u, uint32_t(1 + i), uint32_t(1 + (i + 1) % n)});
+    return m;
+}
+
+}  // namespace
+
+// Each half of the build's crossing test on the crossings it exists for, by construction:
+// shells that pass through each other share no vertex (only the first half can see them);
+// triangles of one fan that overlap or pierce each other share one (only the second can).
+// Neither half flags a clean solid or a flat fan, however high its valence.
+TEST(InsideNess, EachHalfOfTheCrossingTestFindsItsCrossings) {
+    const Eigen::Vector3f o = Eigen::Vector3f::Zero();
+    struct Crossing {
+        const char* name;
+        Mesh mesh;
+        bool without_shared_vertex, in_a_fan;
+    };
+    const Crossing cases[] = {
+        {"overlapping boxes", merged(box(1, 1, 1), box(1, 1, 1), Eigen::Vector3f(0.5f, 0.3f, 0.2f)), true, false},
+        {"boxes apart", merged(box(1, 1, 1), box(1, 1, 1), Eigen::Vector3f(1.5f, 0.0f, 0.0f)), false, false},
+        // Sectors 0-45 and 27-90 degrees of one plane around the common vertex.
+        {"overlapping fan triangles",
+         triangles({o, {1, 0, 0}, {1, 1, 0}, {1, 0.5f, 0}, {0, 1, 0}}, {{0, 1, 2}, {0, 3, 4}}), false, true},
+        // The second triangle's edge opposite the common vertex passes through the first.
+        {"piercing fan triangles",
+         triangles({o, {1, 0, 0}, {0, 1, 0}, {0.3f, 0.3f, 1}, {0.3f, 0.3f, -1}}, {{0, 1, 2}, {0, 3, 4}}), false, true},
+        {"fan triangles apart",
+         triangles({o, {1, 0, 0}, {0, 1, 0}, {0.3f, 0.3f, 1}, {0.6f, 0.2f, 1}}, {{0, 1, 2}, {0, 3, 4}}), false, false},
+        {"flat fan of 6", flat_fan(6), false, false},
+        {"flat fan of 256", flat_fan(256), false, false},
+        {"cylinder", cylinder(0.4, 1.0, 64, Polygon::Inscribed), false, false},
+        {"tube", tube(0.5, 0.3, 0.8, 48), false, false},
+        {"plate with hole", plate_with_hole(1.0, 0.2, 0.25, 32), false, false},
+    };
+    for (const Crossing& c : cases) {
+        const auto g = build_part_geometry(c.mesh);
+        EXPECT_EQ(pairs_without_shared_vertex_cross(*g), c.without_shared_vertex) << c.name;
+        EXPECT_EQ(fan_pairs_cross(*g), c.in_a_fan) << c.name;
+        EXPECT_EQ(surface_crosses_itself(*g), c.without_shared_vertex || c.in_a_fan) << c.name;
+    }
 }

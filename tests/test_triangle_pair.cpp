@@ -3,6 +3,7 @@
 // for distances, Moller-Trumbore segment-triangle crossings for intersection.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "core/rng.hpp"
@@ -56,6 +57,18 @@ bool reference_intersect(const Vec3 a[3], const Vec3 b[3]) {
     return false;
 }
 
+// Does some sample of segment p-q, lying in triangle t's plane, fall strictly inside t?
+bool samples_inside(const Vec3& p, const Vec3& q, const Vec3 t[3]) {
+    const Vec3 n = (t[1] - t[0]).cross(t[2] - t[0]);
+    for (int i = 0; i <= 2000; ++i) {
+        const Vec3 x = p + (q - p) * (i / 2000.0);
+        bool in = true;
+        for (int k = 0; k < 3; ++k) in = in && (t[(k + 1) % 3] - t[k]).cross(x - t[k]).dot(n) > 1e-9;
+        if (in) return true;
+    }
+    return false;
+}
+
 }  // namespace
 
 TEST(TrianglePair, SegmentDistanceMatchesDenseSampling) {
@@ -77,7 +90,7 @@ TEST(TrianglePair, SegmentDistanceMatchesDenseSampling) {
 
 TEST(TrianglePair, DisjointDistanceMatchesGridAndSeparationMatchesCrossings) {
     Rng rng(12);
-    int separated = 0, crossing = 0;
+    int separated = 0, crossing = 0, crossing_in_plane = 0;
     for (int trial = 0; trial < 400; ++trial) {
         Vec3 a[3], b[3];
         for (int k = 0; k < 3; ++k) a[k] = random_point(rng, 1);
@@ -105,6 +118,59 @@ TEST(TrianglePair, DisjointDistanceMatchesGridAndSeparationMatchesCrossings) {
     }
     EXPECT_GT(separated, 50);
     EXPECT_GT(crossing, 30);
+}
+
+// The segment form of the test (the build's fan-crossing test) against Moller-Trumbore
+// crossings (soundness) and the grid distance of the segment as a flat triangle (completeness).
+TEST(TrianglePair, SegmentSeparationMatchesCrossingsAndDistances) {
+    Rng rng(13);
+    int separated = 0, crossing = 0, crossing_in_plane = 0;
+    for (int trial = 0; trial < 800; ++trial) {
+        Vec3 b[3];
+        for (int k = 0; k < 3; ++k) b[k] = random_point(rng, 1);
+        // Half the segments near the triangle (many cross it), half farther off.
+        const Vec3 offset = random_point(rng, trial % 2 ? 0.2 : 1.2);
+        Vec3 p0 = random_point(rng, 1) + offset, p1 = random_point(rng, 1) + offset;
+        if (trial % 4 == 0) {  // in b's plane: the coplanar axes decide
+            const Vec3 n = (b[1] - b[0]).cross(b[2] - b[0]).normalized();
+            p0 -= n * n.dot(p0 - b[0]);
+            p1 -= n * n.dot(p1 - b[0]);
+        }
+        const bool sep = segment_triangle_separated(p0, p1, b, 1e-9);
+        if (trial % 4 != 0 && segment_crosses(p0, p1, b)) {
+            ++crossing;
+            EXPECT_FALSE(sep) << trial;  // soundness
+            continue;
+        }
+        if (trial % 4 == 0 && samples_inside(p0, p1, b)) {
+            ++crossing_in_plane;
+            EXPECT_FALSE(sep) << trial;  // soundness in the plane
+            continue;
+        }
+        // The grid's minimum is within 2 * 3.5 / 40 of the true distance (edges are < 3.5).
+        const Vec3 flat[3] = {p0, p1, p1};
+        if (grid_triangle_distance(flat, b, 40) > 0.25) {
+            EXPECT_TRUE(sep) << trial;  // completeness well away from contact
+            ++separated;
+        }
+    }
+    EXPECT_GT(separated, 300);
+    EXPECT_GT(crossing, 30);
+    EXPECT_GT(crossing_in_plane, 30);
+}
+
+// In a common plane, a segment beyond a triangle's corner: every axis but the segment's own
+// in-plane normal sees overlapping projections (a fan of a flat cap is full of such pairs).
+TEST(TrianglePair, CoplanarSegmentPastACornerIsSeparatedByItsOwnNormal) {
+    const Vec3 b[3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    const Vec3 d(1, 1, 0), c(1.2, -0.2, 0);  // the line x - y = 1.4, 0.28 past the corner (1, 0)
+    EXPECT_TRUE(segment_triangle_separated(c - 2 * d, c + 2 * d, b, 1e-9));
+    EXPECT_NEAR(disjoint_triangle_distance(std::array<Vec3, 3>{c - 2 * d, c + 2 * d, c + 2 * d}.data(), b),
+                0.4 / std::sqrt(2.0), 1e-12);
+    const Vec3 e(0.6, 0.1, 0);  // through the triangle's inside
+    EXPECT_FALSE(segment_triangle_separated(e - 2 * d, e + 2 * d, b, 1e-9));
+    // Ending on the corner: touching is not separated.
+    EXPECT_FALSE(segment_triangle_separated(Vec3(1, 0, 0), Vec3(2, 1, 0), b, 1e-9));
 }
 
 TEST(TrianglePair, CoplanarAndTouchingCases) {

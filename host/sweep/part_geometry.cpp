@@ -10,6 +10,7 @@
 
 #include "sweep/hd/hd_queries.hpp"
 #include "sweep/surface_queries.hpp"
+#include "sweep/triangle_pair.hpp"
 
 namespace cadmate {
 namespace {
@@ -128,15 +129,29 @@ void compute_deep_points(PartGeometry& g) {
     }
 }
 
+// A triangle too thin for its normal to mean anything (twice its area below 1e-4 of its
+// longest edge squared).
+bool is_sliver(const PartGeometry& g, size_t t) {
+    const auto& tr = g.tri[t];
+    const Vec3 e0 = g.v[tr[1]] - g.v[tr[0]], e1 = g.v[tr[2]] - g.v[tr[1]], e2 = g.v[tr[0]] - g.v[tr[2]];
+    const double longest2 = std::max({e0.squaredNorm(), e1.squaredNorm(), e2.squaredNorm()});
+    const double twice_area = e0.cross(-e2).norm();
+    return !(twice_area > 1e-4 * longest2);
+}
+
+}  // namespace
+
 // The pseudo-normal sign is the winding number's only on a surface that does not cross
 // itself (Baerentzen & Aanaes 2005 assume a manifold without self-intersections); a closed,
 // consistently oriented mesh can still pass through itself, and the sampled self-check below
 // misses crossings that are small (furniture_bench/lamp Part_2: two pairs of triangles, and a
-// point 0.1 outside the part read as inside). Any two triangles that share no vertex and are
-// not provably disjoint (separating axes, the sweep's rounding margin) count as a crossing;
-// pairs sharing a vertex are left to the sampled check (and skipped before the axis test:
-// they are most of the candidates).
-bool surface_crosses_itself(const PartGeometry& g) {
+// point 0.1 outside the part read as inside). Two tests, both "not provably disjoint" by
+// separating axes with the sweep's rounding margin: triangles that share no vertex (found
+// through the BVH), and triangles that share exactly one (in that vertex's fan; below).
+// Edge neighbours meet along their edge by construction; they overlap further only folded
+// flat onto each other, where (consistently oriented) their normals cancel and the fold test
+// of the build already leaves the edge to the winding number.
+bool pairs_without_shared_vertex_cross(const PartGeometry& g) {
     const hd::GeomView gv = view(g);
     std::atomic<bool> crosses{false};
     tbb::parallel_for(uint32_t(0), gv.num_tri, [&](uint32_t t) {
@@ -146,7 +161,7 @@ bool surface_crosses_itself(const PartGeometry& g) {
             if (u <= t) return true;  // each pair once
             for (uint32_t i : a.i)
                 for (uint32_t j : gv.tri[u].i)
-                    if (i == j) return true;  // neighbours touch by construction
+                    if (i == j) return true;  // the fan test's, or neighbours
             return false;
         };
         hd::visit_triangles_touching(gv, gv.v[a.i[0]], gv.v[a.i[1]], gv.v[a.i[2]], hd::kSeparationTau, skip,
@@ -157,6 +172,56 @@ bool surface_crosses_itself(const PartGeometry& g) {
     });
     return crosses;
 }
+
+// Two triangles sharing only vertex v meet elsewhere iff the edge of one opposite v meets the
+// other: off a common plane they meet on the planes' line through v, which leaves each
+// triangle through its opposite edge; in a common plane, an overlap reaches one triangle's
+// opposite edge into the other. Slivers are skipped: an opposite edge through v itself
+// would always "meet", and their features are already left to the winding number.
+bool fan_pairs_cross(const PartGeometry& g) {
+    const size_t nv = g.v.size(), nt = g.tri.size();
+    std::vector<uint32_t> start(nv + 1, 0), fan(3 * nt);
+    for (const auto& tr : g.tri)
+        for (uint32_t i : tr) ++start[i + 1];
+    for (size_t i = 0; i < nv; ++i) start[i + 1] += start[i];
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    std::vector<char> sliver(nt);
+    for (size_t t = 0; t < nt; ++t) {
+        sliver[t] = is_sliver(g, t);
+        for (uint32_t i : g.tri[t]) fan[fill[i]++] = uint32_t(t);
+    }
+    // Does the edge of t opposite v meet triangle u?
+    const auto opposite_edge_meets = [&](uint32_t t, uint32_t u, uint32_t v) {
+        const auto& tr = g.tri[t];
+        const int k = tr[0] == v ? 0 : tr[1] == v ? 1 : 2;
+        const Vec3 c[3] = {g.v[g.tri[u][0]], g.v[g.tri[u][1]], g.v[g.tri[u][2]]};
+        return !segment_triangle_separated(g.v[tr[(k + 1) % 3]], g.v[tr[(k + 2) % 3]], c, hd::kSeparationTau);
+    };
+    std::atomic<bool> crosses{false};
+    tbb::parallel_for(size_t(0), nv, [&](size_t v) {
+        if (crosses.load(std::memory_order_relaxed)) return;
+        for (uint32_t x = start[v]; x < start[v + 1]; ++x)
+            for (uint32_t y = x + 1; y < start[v + 1]; ++y) {
+                const uint32_t t = fan[x], u = fan[y];
+                if (sliver[t] || sliver[u]) continue;
+                int shared = 0;
+                for (uint32_t i : g.tri[t])
+                    for (uint32_t j : g.tri[u]) shared += i == j;
+                if (shared != 1) continue;  // edge neighbours (or a duplicated triangle: the sampled check's)
+                if (opposite_edge_meets(t, u, uint32_t(v)) || opposite_edge_meets(u, t, uint32_t(v))) {
+                    crosses = true;
+                    return;
+                }
+            }
+    });
+    return crosses;
+}
+
+bool surface_crosses_itself(const PartGeometry& g) {
+    return pairs_without_shared_vertex_cross(g) || fan_pairs_cross(g);
+}
+
+namespace {
 
 // The pseudo-normal shortcut must agree with the winding number; a mesh that is closed by
 // its edges but not a clean solid (self-intersections, internal faces) may not. Compare on
@@ -276,10 +341,7 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
         g->vertex_reliable.assign(g->v.size(), 1);
         for (size_t t = 0; t < g->tri.size(); ++t) {
             const auto& tr = g->tri[t];
-            const Vec3 e0 = g->v[tr[1]] - g->v[tr[0]], e1 = g->v[tr[2]] - g->v[tr[1]], e2 = g->v[tr[0]] - g->v[tr[2]];
-            const double longest2 = std::max({e0.squaredNorm(), e1.squaredNorm(), e2.squaredNorm()});
-            const double twice_area = e0.cross(-e2).norm();
-            sliver[t] = !(twice_area > 1e-4 * longest2);
+            sliver[t] = is_sliver(*g, t);
             if (!sliver[t]) continue;
             for (int k = 0; k < 3; ++k) {
                 g->vertex_reliable[tr[k]] = 0;

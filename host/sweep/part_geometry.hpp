@@ -48,6 +48,14 @@ struct PartGeometry {
 
 std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh);
 
+// The build's crossing test (a part whose surface crosses itself loses the pseudo-normal
+// shortcut), in its two halves: some two triangles that share no vertex are not provably
+// disjoint (separating axes, the sweep's margin), or some two that share exactly one vertex
+// meet elsewhere. Read g's v and tri, and its BVH for the first half.
+bool pairs_without_shared_vertex_cross(const PartGeometry& g);
+bool fan_pairs_cross(const PartGeometry& g);
+bool surface_crosses_itself(const PartGeometry& g);
+
 // The flat-array view the pair test reads (host and device share that code). Points into g,
 // which must outlive it.
 hd::GeomView view(const PartGeometry& g);

@@ -11,6 +11,11 @@ bool triangles_separated(const Vec3 a[3], const Vec3 b[3], double tau) {
     return hd::triangles_separated(x, y, tau);
 }
 
+bool segment_triangle_separated(const Vec3& p0, const Vec3& p1, const Vec3 b[3], double tau) {
+    const hd::V3 y[3] = {to_hd(b[0]), to_hd(b[1]), to_hd(b[2])};
+    return hd::segment_triangle_separated(to_hd(p0), to_hd(p1), y, tau);
+}
+
 double disjoint_triangle_distance(const Vec3 a[3], const Vec3 b[3]) {
     const hd::V3 x[3] = {to_hd(a[0]), to_hd(a[1]), to_hd(a[2])}, y[3] = {to_hd(b[0]), to_hd(b[1]), to_hd(b[2])};
     return hd::disjoint_triangle_distance(x, y);

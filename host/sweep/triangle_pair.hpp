@@ -15,6 +15,10 @@ namespace cadmate {
 
 bool triangles_separated(const Vec3 a[3], const Vec3 b[3], double tau);
 
+// The same test for segment p0-p1 against triangle b (its axes: b's normal and in-plane edge
+// normals, the segment's normal within b's plane, the three segment-edge cross products).
+bool segment_triangle_separated(const Vec3& p0, const Vec3& p1, const Vec3 b[3], double tau);
+
 // Distance between two disjoint triangles: the least of the six vertex-triangle and nine
 // edge-edge distances (for disjoint triangles the closest pair always involves a vertex or
 // two edges). Meaningless for intersecting triangles: test triangles_separated first.

@@ -239,6 +239,20 @@ CADMATE_HD bool triangles_separated(const V3 a[3], const V3 b[3], double tau) {
     return separated_on_b_and_shared_axes(a, b, tau, nb, ea, eb);
 }
 
+// Separating-axis test of segment p0-p1 against triangle b: true only when they are
+// provably disjoint. The axes: b's normal, b's in-plane edge normals, the segment's normal
+// within b's plane (the coplanar case) and the three segment-edge cross products.
+CADMATE_HD bool segment_triangle_separated(V3 p0, V3 p1, const V3 b[3], double tau) {
+    const V3 s[3] = {p0, p1, p1};
+    const V3 d = p1 - p0;
+    const V3 eb[3] = {b[1] - b[0], b[2] - b[1], b[0] - b[2]};
+    const V3 nb = cross(eb[0], -eb[2]);
+    if (separates(nb, s, b, tau) || separates(cross(nb, d), s, b, tau)) return true;
+    for (int j = 0; j < 3; ++j)
+        if (separates(cross(nb, eb[j]), s, b, tau) || separates(cross(d, eb[j]), s, b, tau)) return true;
+    return false;
+}
+
 // Exact distance between segments p0-p1 and q0-q1 (Ericson 5.1.9).
 CADMATE_HD double segment_distance(V3 p0, V3 p1, V3 q0, V3 q1) {
     const V3 d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
