@@ -259,8 +259,6 @@ TEST(InsideNess, CrossingSurfacesLoseTheShortcut) {
 
 namespace {
 
-Mesh triangles(const std::vector<Eigen::Vector3f>& v, const std::vector<std::array<uint32_t, 3>>& t) { return Mesh{v, t}; }
-
 // A flat disc: n triangles around a centre vertex (valence n), facing +z.
 Mesh flat_fan(int n) {
     Mesh m;
@@ -291,12 +289,12 @@ TEST(InsideNess, EachHalfOfTheCrossingTestFindsItsCrossings) {
         {"boxes apart", merged(box(1, 1, 1), box(1, 1, 1), Eigen::Vector3f(1.5f, 0.0f, 0.0f)), false, false},
         // Sectors 0-45 and 27-90 degrees of one plane around the common vertex.
         {"overlapping fan triangles",
-         triangles({o, {1, 0, 0}, {1, 1, 0}, {1, 0.5f, 0}, {0, 1, 0}}, {{0, 1, 2}, {0, 3, 4}}), false, true},
+         Mesh{{o, {1, 0, 0}, {1, 1, 0}, {1, 0.5f, 0}, {0, 1, 0}}, {{0, 1, 2}, {0, 3, 4}}}, false, true},
         // The second triangle's edge opposite the common vertex passes through the first.
         {"piercing fan triangles",
-         triangles({o, {1, 0, 0}, {0, 1, 0}, {0.3f, 0.3f, 1}, {0.3f, 0.3f, -1}}, {{0, 1, 2}, {0, 3, 4}}), false, true},
+         Mesh{{o, {1, 0, 0}, {0, 1, 0}, {0.3f, 0.3f, 1}, {0.3f, 0.3f, -1}}, {{0, 1, 2}, {0, 3, 4}}}, false, true},
         {"fan triangles apart",
-         triangles({o, {1, 0, 0}, {0, 1, 0}, {0.3f, 0.3f, 1}, {0.6f, 0.2f, 1}}, {{0, 1, 2}, {0, 3, 4}}), false, false},
+         Mesh{{o, {1, 0, 0}, {0, 1, 0}, {0.3f, 0.3f, 1}, {0.6f, 0.2f, 1}}, {{0, 1, 2}, {0, 3, 4}}}, false, false},
         {"flat fan of 6", flat_fan(6), false, false},
         {"flat fan of 256", flat_fan(256), false, false},
         {"cylinder", cylinder(0.4, 1.0, 64, Polygon::Inscribed), false, false},

@@ -90,7 +90,7 @@ TEST(TrianglePair, SegmentDistanceMatchesDenseSampling) {
 
 TEST(TrianglePair, DisjointDistanceMatchesGridAndSeparationMatchesCrossings) {
     Rng rng(12);
-    int separated = 0, crossing = 0, crossing_in_plane = 0;
+    int separated = 0, crossing = 0;
     for (int trial = 0; trial < 400; ++trial) {
         Vec3 a[3], b[3];
         for (int k = 0; k < 3; ++k) a[k] = random_point(rng, 1);

@@ -139,6 +139,15 @@ bool is_sliver(const PartGeometry& g, size_t t) {
     return !(twice_area > 1e-4 * longest2);
 }
 
+// How many vertex indices two triangles have in common (the crossing test's two halves split
+// the pairs by it).
+int common_vertices(const std::array<uint32_t, 3>& a, const std::array<uint32_t, 3>& b) {
+    int n = 0;
+    for (uint32_t i : a)
+        for (uint32_t j : b) n += i == j;
+    return n;
+}
+
 }  // namespace
 
 // The pseudo-normal sign is the winding number's only on a surface that does not cross
@@ -156,15 +165,10 @@ bool pairs_without_shared_vertex_cross(const PartGeometry& g) {
     std::atomic<bool> crosses{false};
     tbb::parallel_for(uint32_t(0), gv.num_tri, [&](uint32_t t) {
         if (crosses.load(std::memory_order_relaxed)) return;
-        const hd::Tri3& a = gv.tri[t];
-        const auto skip = [&](uint32_t u) {
-            if (u <= t) return true;  // each pair once
-            for (uint32_t i : a.i)
-                for (uint32_t j : gv.tri[u].i)
-                    if (i == j) return true;  // the fan test's, or neighbours
-            return false;
-        };
-        hd::visit_triangles_touching(gv, gv.v[a.i[0]], gv.v[a.i[1]], gv.v[a.i[2]], hd::kSeparationTau, skip,
+        const auto& a = g.tri[t];
+        // Each pair once; pairs with a common vertex are the fan test's (or neighbours).
+        const auto skip = [&](uint32_t u) { return u <= t || common_vertices(a, g.tri[u]) > 0; };
+        hd::visit_triangles_touching(gv, gv.v[a[0]], gv.v[a[1]], gv.v[a[2]], hd::kSeparationTau, skip,
                                      [&](uint32_t) {
                                          crosses = true;
                                          return false;
@@ -204,10 +208,8 @@ bool fan_pairs_cross(const PartGeometry& g) {
             for (uint32_t y = x + 1; y < start[v + 1]; ++y) {
                 const uint32_t t = fan[x], u = fan[y];
                 if (sliver[t] || sliver[u]) continue;
-                int shared = 0;
-                for (uint32_t i : g.tri[t])
-                    for (uint32_t j : g.tri[u]) shared += i == j;
-                if (shared != 1) continue;  // edge neighbours (or a duplicated triangle: the sampled check's)
+                // Edge neighbours (or a duplicated triangle: the sampled check's) are not this test's.
+                if (common_vertices(g.tri[t], g.tri[u]) != 1) continue;
                 if (opposite_edge_meets(t, u, uint32_t(v)) || opposite_edge_meets(u, t, uint32_t(v))) {
                     crosses = true;
                     return;
