@@ -2,7 +2,7 @@
 // measurement, not a unit test): the parts of bench_sweep's workload (10-part synthetic
 // assemblies of seed 4242, ~2k triangles a part), then the real assemblies under an optional
 // dataset folder, each built on one thread. One line per part: its size, the topology flags, whether
-// the pseudo-normal shortcut survived the self-check, the BVH's node count, and every deep
+// the pseudo-normal shortcut survived the checks (sweep/shortcut_checks.hpp), the BVH's node count, and every deep
 // point with its depth as bits; then the total build time on stderr. Two builds that print
 // the same lines give every query the same answers; their times are the speed-up.
 //   geometry_fingerprint [ASSEMBLIES=2] [TRIANGLES=2000] [DATASET_DIR]

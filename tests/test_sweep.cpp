@@ -291,7 +291,7 @@ TEST(Sweep, SkippingChecksFewerPosesOnALongMoveFarFromEverything) {
 
 namespace {
 // Two overlapping boxes in one mesh: closed by its edges, not a clean solid (winding number 2
-// in the overlap, pseudo-normals wrong near the inner faces): the self-check must turn the
+// in the overlap, pseudo-normals wrong near the inner faces): the build's checks must turn the
 // pseudo-normal shortcut off.
 Mesh overlapping_boxes() {
     Mesh m = box(1.0, 1.0, 1.0), b = box(1.0, 1.0, 1.0);
@@ -302,7 +302,7 @@ Mesh overlapping_boxes() {
 }
 }  // namespace
 
-// The cache builds an assembly's distinct meshes in parallel (and a part's self-check and
+// The cache builds an assembly's distinct meshes in parallel (and a part's checks and
 // deep-point grid in parallel too) and is asked from many threads at once (a batch's
 // assemblies in parallel, a server's requests): every geometry must be the one a build on one
 // thread gives, parts sharing a mesh must share it, and an assembly asked for twice must come
@@ -341,7 +341,7 @@ TEST(Sweep, GeometryCacheBuildsInParallelAsASerialBuildWould) {
         for (size_t p = 0; p < a.parts.size(); ++p) {
             std::shared_ptr<const PartGeometry> serial;
             tbb::task_arena(1).execute([&] { serial = build_part_geometry(*a.parts[p].mesh); });
-            if (a.parts[p].id == "overlap") EXPECT_FALSE(serial->closed) << "the self-check must catch it";
+            if (a.parts[p].id == "overlap") EXPECT_FALSE(serial->closed) << "the crossing test must catch it";
             if (a.parts[p].id == "box") EXPECT_TRUE(serial->closed);
             const PartGeometry& g = *(*got[i])[p];
             EXPECT_EQ(g.closed, serial->closed) << a.id << " part " << p;

@@ -10,7 +10,7 @@
 
 #include "sweep/hd/hd_queries.hpp"
 #include "sweep/surface_queries.hpp"
-#include "sweep/triangle_pair.hpp"
+#include "sweep/shortcut_checks.hpp"
 
 namespace cadmate {
 namespace {
@@ -129,128 +129,23 @@ void compute_deep_points(PartGeometry& g) {
     }
 }
 
-// A triangle too thin for its normal to mean anything (twice its area below 1e-4 of its
-// longest edge squared).
-bool is_sliver(const PartGeometry& g, size_t t) {
-    const auto& tr = g.tri[t];
-    const Vec3 e0 = g.v[tr[1]] - g.v[tr[0]], e1 = g.v[tr[2]] - g.v[tr[1]], e2 = g.v[tr[0]] - g.v[tr[2]];
-    const double longest2 = std::max({e0.squaredNorm(), e1.squaredNorm(), e2.squaredNorm()});
-    const double twice_area = e0.cross(-e2).norm();
-    return !(twice_area > 1e-4 * longest2);
-}
-
-// How many vertex indices two triangles have in common (the crossing test's two halves split
-// the pairs by it).
-int common_vertices(const std::array<uint32_t, 3>& a, const std::array<uint32_t, 3>& b) {
-    int n = 0;
-    for (uint32_t i : a)
-        for (uint32_t j : b) n += i == j;
-    return n;
-}
-
-}  // namespace
-
-// The pseudo-normal sign is the winding number's only on a surface that does not cross
-// itself (Baerentzen & Aanaes 2005 assume a manifold without self-intersections); a closed,
-// consistently oriented mesh can still pass through itself, and the sampled self-check below
-// misses crossings that are small (furniture_bench/lamp Part_2: two pairs of triangles, and a
-// point 0.1 outside the part read as inside). Two tests, both "not provably disjoint" by
-// separating axes with the sweep's rounding margin: triangles that share no vertex (found
-// through the BVH), and triangles that share exactly one (in that vertex's fan; below).
-// Edge neighbours meet along their edge by construction; they overlap further only folded
-// flat onto each other, where (consistently oriented) their normals cancel and the fold test
-// of the build already leaves the edge to the winding number.
-bool pairs_without_shared_vertex_cross(const PartGeometry& g) {
-    const hd::GeomView gv = view(g);
-    std::atomic<bool> crosses{false};
-    tbb::parallel_for(uint32_t(0), gv.num_tri, [&](uint32_t t) {
-        if (crosses.load(std::memory_order_relaxed)) return;
-        const auto& a = g.tri[t];
-        // Each pair once; pairs with a common vertex are the fan test's (or neighbours).
-        const auto skip = [&](uint32_t u) { return u <= t || common_vertices(a, g.tri[u]) > 0; };
-        hd::visit_triangles_touching(gv, gv.v[a[0]], gv.v[a[1]], gv.v[a[2]], hd::kSeparationTau, skip,
-                                     [&](uint32_t) {
-                                         crosses = true;
-                                         return false;
-                                     });
-    });
-    return crosses;
-}
-
-// Two triangles sharing only vertex v meet elsewhere iff the edge of one opposite v meets the
-// other: off a common plane they meet on the planes' line through v, which leaves each
-// triangle through its opposite edge; in a common plane, an overlap reaches one triangle's
-// opposite edge into the other. Slivers are skipped: an opposite edge through v itself
-// would always "meet", and their features are already left to the winding number.
-bool fan_pairs_cross(const PartGeometry& g) {
-    const size_t nv = g.v.size(), nt = g.tri.size();
-    std::vector<uint32_t> start(nv + 1, 0), fan(3 * nt);
-    for (const auto& tr : g.tri)
-        for (uint32_t i : tr) ++start[i + 1];
-    for (size_t i = 0; i < nv; ++i) start[i + 1] += start[i];
-    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
-    std::vector<char> sliver(nt);
-    for (size_t t = 0; t < nt; ++t) {
-        sliver[t] = is_sliver(g, t);
-        for (uint32_t i : g.tri[t]) fan[fill[i]++] = uint32_t(t);
-    }
-    // Does the edge of t opposite v meet triangle u?
-    const auto opposite_edge_meets = [&](uint32_t t, uint32_t u, uint32_t v) {
-        const auto& tr = g.tri[t];
-        const int k = tr[0] == v ? 0 : tr[1] == v ? 1 : 2;
-        const Vec3 c[3] = {g.v[g.tri[u][0]], g.v[g.tri[u][1]], g.v[g.tri[u][2]]};
-        return !segment_triangle_separated(g.v[tr[(k + 1) % 3]], g.v[tr[(k + 2) % 3]], c, hd::kSeparationTau);
-    };
-    std::atomic<bool> crosses{false};
-    tbb::parallel_for(size_t(0), nv, [&](size_t v) {
-        if (crosses.load(std::memory_order_relaxed)) return;
-        for (uint32_t x = start[v]; x < start[v + 1]; ++x)
-            for (uint32_t y = x + 1; y < start[v + 1]; ++y) {
-                const uint32_t t = fan[x], u = fan[y];
-                if (sliver[t] || sliver[u]) continue;
-                // Edge neighbours (or a duplicated triangle: the sampled check's) are not this test's.
-                if (common_vertices(g.tri[t], g.tri[u]) != 1) continue;
-                if (opposite_edge_meets(t, u, uint32_t(v)) || opposite_edge_meets(u, t, uint32_t(v))) {
-                    crosses = true;
-                    return;
-                }
-            }
-    });
-    return crosses;
-}
-
-bool surface_crosses_itself(const PartGeometry& g) {
-    return pairs_without_shared_vertex_cross(g) || fan_pairs_cross(g);
-}
-
-namespace {
-
-// The pseudo-normal shortcut must agree with the winding number; a mesh that is closed by
-// its edges but not a clean solid (self-intersections, internal faces) may not. Compare on
-// points around and inside the part; any disagreement turns the shortcut off for it.
-void self_check_inside(PartGeometry& g) {
+// A sampled safety net behind the exact tests of shortcut_checks.hpp (which decide; on the
+// real set this grid has found nothing they miss, bench/RESULTS.md): the shortcut against the
+// winding number at the centres of a grid around and inside the part; any disagreement turns
+// the shortcut off.
+void grid_check_inside(PartGeometry& g) {
     if (!g.closed) return;
     // The points in parallel: the answer is "any disagreement", whatever the order; once one
     // is found the rest are skipped.
     std::atomic<bool> disagree{false};
-    const auto check = [&](const Vec3& p) {
+    constexpr int kGrid = 7;
+    const Vec3 lo = g.box.lo - 0.1 * g.box.size(), size = 1.2 * g.box.size();
+    tbb::parallel_for(0, kGrid * kGrid * kGrid, [&](int c) {
         if (disagree.load(std::memory_order_relaxed)) return;
+        const Vec3 p = grid_cell_centre(lo, size, kGrid, c);
         const ClosestHit hit = closest_point(g, p);
         if (hit.dist < 1e-6) return;
         if (inside_given_closest(g, p, hit) != (winding_number(g, p) >= 0.5)) disagree = true;
-    };
-    constexpr int kGrid = 7;
-    const Vec3 lo = g.box.lo - 0.1 * g.box.size(), size = 1.2 * g.box.size();
-    tbb::parallel_for(0, kGrid * kGrid * kGrid, [&](int c) { check(grid_cell_centre(lo, size, kGrid, c)); });
-    // And just off the surface along vertex pseudo-normals, where a folded or doubled sheet
-    // (closed by its edges, not a clean solid) shows up first.
-    const double tau = 1e-3 * g.box.size().norm();
-    const size_t stride = std::max<size_t>(1, g.v.size() / 512);
-    tbb::parallel_for(size_t(0), (g.v.size() + stride - 1) / stride, [&](size_t q) {
-        const size_t i = q * stride;
-        const Vec3 n = g.vertex_normal[i].normalized();
-        if (!n.allFinite()) return;
-        for (double side : {1.0, -1.0}) check(g.v[i] + side * tau * n);
     });
     if (disagree) g.closed = false;
 }
@@ -307,10 +202,11 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
         g->normal.push_back(len > 0 ? Vec3(n / len) : Vec3::Zero());
     }
     g->box = mesh_bounds(mesh);
+    const VertexFans fans = vertex_fans(*g);
     {
         const MeshTopology topo = mesh_topology(mesh);
         g->watertight = topo.closed() && topo.misoriented_edges == 0 && !g->tri.empty();
-        g->closed = g->watertight;  // until the self-check below says otherwise
+        g->closed = g->watertight;  // until the checks below say otherwise
         // Pseudo-normals: angle-weighted at vertices, the two faces' sum along edges.
         g->vertex_normal.assign(g->v.size(), Vec3::Zero());
         std::vector<double> angle_sum(g->v.size(), 0.0);
@@ -360,6 +256,11 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
         constexpr double kFold = 1e-3;
         for (size_t i = 0; i < g->v.size(); ++i)
             if (g->vertex_normal[i].norm() < kFold * angle_sum[i]) g->vertex_reliable[i] = 0;
+        // Where two sheets touch at a vertex (two fans round it), the sum of their normals is
+        // not a pseudo-normal of either: the winding number decides there too.
+        const std::vector<char> pinched = pinched_vertices(*g, fans);
+        for (size_t i = 0; i < g->v.size(); ++i)
+            if (pinched[i]) g->vertex_reliable[i] = 0;
         g->edge_reliable.assign(3 * g->tri.size(), 1);
         for (size_t t = 0; t < g->tri.size(); ++t)
             for (int k = 0; k < 3; ++k) {
@@ -374,8 +275,9 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
     if (!g->tri.empty()) {
         compute_moments(*g);
         compute_slabs(*g);
-        if (g->closed && surface_crosses_itself(*g)) g->closed = false;
-        self_check_inside(*g);
+        if (g->closed && surface_crosses_itself(*g, fans)) g->closed = false;
+        if (g->closed && !shells_agree_with_winding_number(*g, fans)) g->closed = false;
+        grid_check_inside(*g);
         compute_deep_points(*g);
     }
     return g;

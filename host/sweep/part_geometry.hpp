@@ -37,7 +37,7 @@ struct PartGeometry {
     // Every edge shared by exactly two triangles in opposite directions: the winding number is
     // an integer, constant on each connected piece of space off the surface.
     bool watertight = false;
-    bool closed = false;                 // watertight, not crossing itself, self-checked: inside-ness by pseudo-normals
+    bool closed = false;                 // watertight and passed shortcut_checks.hpp: inside-ness by pseudo-normals
     Bvh bvh;
     std::vector<WindingMoment> moments;  // parallel to bvh.nodes
     std::vector<hd::NodeSlab> slabs;     // parallel to bvh.nodes (touched-triangle pruning)
@@ -47,14 +47,6 @@ struct PartGeometry {
 };
 
 std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh);
-
-// The build's crossing test (a part whose surface crosses itself loses the pseudo-normal
-// shortcut), in its two halves: some two triangles that share no vertex are not provably
-// disjoint (separating axes, the sweep's margin), or some two that share exactly one vertex
-// meet elsewhere. Read g's v and tri, and its BVH for the first half.
-bool pairs_without_shared_vertex_cross(const PartGeometry& g);
-bool fan_pairs_cross(const PartGeometry& g);
-bool surface_crosses_itself(const PartGeometry& g);
 
 // The flat-array view the pair test reads (host and device share that code). Points into g,
 // which must outlive it.

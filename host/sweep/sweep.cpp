@@ -31,7 +31,7 @@ std::shared_ptr<const AssemblyGeometry> GeometryCache::get(const Assembly& a) {
     }
     std::call_once(e->once, [&] {
         // Parts sharing a mesh share its geometry; the distinct meshes build in parallel
-        // (tens of ms each at 2k triangles: the inside-ness self-check's winding numbers).
+        // (~20 ms each at 2k triangles: the crossing test, the grid check, the deep points).
         // Isolated: a thread waiting here must not pick up an outer task that asks this
         // cache for the same assembly (a recursive call_once would deadlock).
         std::vector<const Mesh*> meshes;
