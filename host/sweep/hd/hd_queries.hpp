@@ -440,19 +440,67 @@ CADMATE_HD double surface_distance_to_triangle(const GeomView& g, V3 a, V3 b, V3
     return best;
 }
 
-// Solid angle of triangle (a, b, c) seen from the origin (Van Oosterom & Strackee 1983).
-CADMATE_HD double solid_angle(V3 a, V3 b, V3 c) {
+// Solid angle of triangle (a, b, c) seen from the origin (Van Oosterom & Strackee 1983):
+// 2 atan2(num, den) of these two.
+CADMATE_HD void solid_angle_terms(V3 a, V3 b, V3 c, double* num, double* den) {
     const double la = norm(a), lb = norm(b), lc = norm(c);
-    const double num = dot(a, cross(b, c));
-    const double den = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
+    *num = dot(a, cross(b, c));
+    *den = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
+}
+CADMATE_HD double solid_angle(V3 a, V3 b, V3 c) {
+    double num, den;
+    solid_angle_terms(a, b, c, &num, &den);
     return 2.0 * atan2(num, den);
 }
 
+// A sum of angles atan2(y, x) with one atan2 in all instead of one a term: the terms
+// multiplied as complex numbers x + iy (the product's argument is the sum modulo 2 pi) and
+// the turns counted (a term turns the product by at most a half turn, so a whole turn shows
+// as the product crossing the negative real axis). The sum is atan2's term by term, signed
+// zeros included (y = -0 with x < 0 is -pi: for a solid angle, a point on the triangle);
+// the product's own angle is taken in (-pi, pi], its negative real axis at +pi. Why: the
+// winding number's atan2 per triangle was ~30% of scoring the real set (glibc also saves
+// and restores the rounding mode in each call).
+struct AngleSum {
+    double re = 1, im = 0;  // the product, rescaled to keep its exponent in range
+    int turns = 0;
+    CADMATE_HD void add(double x, double y) {
+        double mag = dmax(fabs(x), fabs(y));
+        if (!(mag > 0)) return;  // atan2(0, 0) = 0
+        if (mag < 1e-150 || mag > 1e150) {
+            x /= mag;
+            y /= mag;
+        }
+        const double r = re * x - im * y, i = re * y + im * x;
+        const bool up = !(im < 0);  // argument in [0, pi]
+        if (y == 0) {
+            // x > 0: no turn. x < 0: +pi passes the axis unless the product was at angle 0;
+            // -pi passes it from below, or from angle 0 (to -pi, taken as +pi).
+            const bool at_zero = im == 0 && re > 0;
+            if (x < 0 && !signbit(y) && up && !at_zero) ++turns;
+            if (x < 0 && signbit(y) && (!up || at_zero)) --turns;
+        } else if (y > 0) {
+            if (up && i < 0) ++turns;
+        } else if (!up && !(i < 0)) {
+            --turns;
+        }
+        re = r;
+        im = i;
+        mag = fabs(re) + fabs(im);
+        if (mag > 1e100 || mag < 1e-100) {
+            re /= mag;
+            im /= mag;
+        }
+    }
+    CADMATE_HD double value() const { return atan2(im == 0 ? 0.0 : im, re) + 2.0 * kPi * turns; }
+};
+
 // Generalised winding number at x; a node whose centroid is farther than beta * radius
-// uses its dipole term.
+// uses its dipole term. The exact near terms' half solid angles sum in an AngleSum.
 CADMATE_HD double winding_number(const GeomView& g, V3 x, double beta = 2.0) {
     if (g.num_tri == 0) return 0.0;
-    double w = 0;
+    double dipoles = 0;
+    AngleSum half_angles;
     visit_bvh(
         g,
         [&](uint32_t ni, const BvhNode&) {
@@ -461,16 +509,18 @@ CADMATE_HD double winding_number(const GeomView& g, V3 x, double beta = 2.0) {
             const double dist = norm(r);
             if (dist > beta * m.radius && m.radius > 0) {
                 // Dipole far field: the node's triangles seen from far act as one area-weighted normal.
-                w += dot(m.normal_area, r) / (dist * dist * dist);
+                dipoles += dot(m.normal_area, r) / (dist * dist * dist);
                 return false;
             }
             return true;
         },
         [&](uint32_t t) {
-            w += solid_angle(vert(g, t, 0) - x, vert(g, t, 1) - x, vert(g, t, 2) - x);
+            double num, den;
+            solid_angle_terms(vert(g, t, 0) - x, vert(g, t, 1) - x, vert(g, t, 2) - x, &num, &den);
+            half_angles.add(den, num);
             return true;
         });
-    return w / (4.0 * kPi);
+    return (2.0 * half_angles.value() + dipoles) / (4.0 * kPi);
 }
 
 // Inside-ness of SPEC 5 (winding number >= 0.5) with the closest point already known
