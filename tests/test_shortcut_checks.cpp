@@ -94,8 +94,8 @@ TEST(ShortcutChecks, EachHalfOfTheCrossingTestFindsItsCrossings) {
     for (const Crossing& c : cases) {
         const auto g = build_part_geometry(c.mesh);
         EXPECT_EQ(pairs_without_shared_vertex_cross(*g), c.without_shared_vertex) << c.name;
-        EXPECT_EQ(fan_pairs_cross(*g, vertex_fans(*g)), c.in_a_fan) << c.name;
-        EXPECT_EQ(surface_crosses_itself(*g, vertex_fans(*g)), c.without_shared_vertex || c.in_a_fan) << c.name;
+        EXPECT_EQ(fan_pairs_cross(*g, vertex_fans(*g), sliver_triangles(*g)), c.in_a_fan) << c.name;
+        EXPECT_EQ(surface_crosses_itself(*g, vertex_fans(*g), sliver_triangles(*g)), c.without_shared_vertex || c.in_a_fan) << c.name;
     }
 }
 
@@ -179,7 +179,7 @@ TEST(ShortcutChecks, ShellProbesFindInsideOutAndNestedShells) {
     for (const Probe& c : cases) {
         const PartGeometry g = asking_the_shortcut(c.mesh);
         ASSERT_TRUE(g.watertight) << c.name;
-        EXPECT_EQ(shells_agree_with_winding_number(g, vertex_fans(g)), c.agree) << c.name;
+        EXPECT_EQ(shells_agree_with_winding_number(g, vertex_fans(g), sliver_triangles(g)), c.agree) << c.name;
         EXPECT_EQ(build_part_geometry(c.mesh)->closed, c.agree) << c.name;
     }
 }
@@ -192,7 +192,7 @@ TEST(ShortcutChecks, ASmallNestedShellNoGridPointSeesLosesTheShortcut) {
     const Mesh m = merged(box(2, 2, 2), box(0.02, 0.02, 0.02), Eigen::Vector3f(0.95f, 0.95f, 0.95f));
     const auto g = build_part_geometry(m);
     ASSERT_TRUE(g->watertight);
-    EXPECT_FALSE(shells_agree_with_winding_number(asking_the_shortcut(m), vertex_fans(*g)));
+    EXPECT_FALSE(shells_agree_with_winding_number(asking_the_shortcut(m), vertex_fans(*g), sliver_triangles(*g)));
     EXPECT_FALSE(g->closed);
     EXPECT_GT(expect_inside_is_exact(*g, "small nested box", 29, 1500), 1000u);
     const Vec3 beside(0.95, 0.95, 0.95 - 0.011);  // just below the small box's bottom face
@@ -206,7 +206,7 @@ TEST(ShortcutChecks, AFlatClosedSurfaceHasNoShortcutAndNoInside) {
     const Mesh m{{Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(1, 0, 0), Eigen::Vector3f(0, 1, 0)}, {{0, 1, 2}, {0, 2, 1}}};
     const auto g = build_part_geometry(m);
     ASSERT_TRUE(g->watertight);
-    EXPECT_FALSE(shells_agree_with_winding_number(asking_the_shortcut(m), vertex_fans(*g)));
+    EXPECT_FALSE(shells_agree_with_winding_number(asking_the_shortcut(m), vertex_fans(*g), sliver_triangles(*g)));
     EXPECT_FALSE(g->closed);
     for (double z : {-0.3, -1e-4, 1e-4, 0.3}) EXPECT_FALSE(inside(*g, Vec3(0.2, 0.2, z))) << z;
     EXPECT_GT(expect_inside_is_exact(*g, "flat closed surface", 31, 1500), 1000u);

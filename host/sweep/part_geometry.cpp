@@ -203,6 +203,7 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
     }
     g->box = mesh_bounds(mesh);
     const VertexFans fans = vertex_fans(*g);
+    const std::vector<char> sliver = sliver_triangles(*g);
     {
         const MeshTopology topo = mesh_topology(mesh);
         g->watertight = topo.closed() && topo.misoriented_edges == 0 && !g->tri.empty();
@@ -234,12 +235,10 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
             }
         // A sliver's normal is numerically arbitrary, and so is any pseudo-normal it feeds:
         // closest features touching one are decided by the winding number instead.
-        std::vector<char> sliver(g->tri.size(), 0);
         std::unordered_map<uint64_t, char> edge_bad;
         g->vertex_reliable.assign(g->v.size(), 1);
         for (size_t t = 0; t < g->tri.size(); ++t) {
             const auto& tr = g->tri[t];
-            sliver[t] = is_sliver(*g, t);
             if (!sliver[t]) continue;
             for (int k = 0; k < 3; ++k) {
                 g->vertex_reliable[tr[k]] = 0;
@@ -275,8 +274,8 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
     if (!g->tri.empty()) {
         compute_moments(*g);
         compute_slabs(*g);
-        if (g->closed && surface_crosses_itself(*g, fans)) g->closed = false;
-        if (g->closed && !shells_agree_with_winding_number(*g, fans)) g->closed = false;
+        if (g->closed && surface_crosses_itself(*g, fans, sliver)) g->closed = false;
+        if (g->closed && !shells_agree_with_winding_number(*g, fans, sliver)) g->closed = false;
         grid_check_inside(*g);
         compute_deep_points(*g);
     }

@@ -52,6 +52,12 @@ bool is_sliver(const PartGeometry& g, size_t t) {
     return !(twice_area > 1e-4 * longest2);
 }
 
+std::vector<char> sliver_triangles(const PartGeometry& g) {
+    std::vector<char> sliver(g.tri.size());
+    for (size_t t = 0; t < g.tri.size(); ++t) sliver[t] = is_sliver(g, t);
+    return sliver;
+}
+
 VertexFans vertex_fans(const PartGeometry& g) {
     const size_t nv = g.v.size();
     VertexFans f;
@@ -98,10 +104,8 @@ bool pairs_without_shared_vertex_cross(const PartGeometry& g) {
 // triangle through its opposite edge; in a common plane, an overlap reaches one triangle's
 // opposite edge into the other. Slivers are skipped: an opposite edge through v itself
 // would always "meet", and their features are already left to the winding number.
-bool fan_pairs_cross(const PartGeometry& g, const VertexFans& fans) {
-    const size_t nv = g.v.size(), nt = g.tri.size();
-    std::vector<char> sliver(nt);
-    for (size_t t = 0; t < nt; ++t) sliver[t] = is_sliver(g, t);
+bool fan_pairs_cross(const PartGeometry& g, const VertexFans& fans, const std::vector<char>& sliver) {
+    const size_t nv = g.v.size();
     // Does the edge of t opposite v meet triangle u?
     const auto opposite_edge_meets = [&](uint32_t t, uint32_t u, uint32_t v) {
         const auto& tr = g.tri[t];
@@ -127,8 +131,8 @@ bool fan_pairs_cross(const PartGeometry& g, const VertexFans& fans) {
     return crosses;
 }
 
-bool surface_crosses_itself(const PartGeometry& g, const VertexFans& fans) {
-    return pairs_without_shared_vertex_cross(g) || fan_pairs_cross(g, fans);
+bool surface_crosses_itself(const PartGeometry& g, const VertexFans& fans, const std::vector<char>& sliver) {
+    return pairs_without_shared_vertex_cross(g) || fan_pairs_cross(g, fans, sliver);
 }
 
 std::vector<char> pinched_vertices(const PartGeometry& g, const VertexFans& fans) {
@@ -164,14 +168,14 @@ std::vector<uint32_t> shell_of_triangles(const PartGeometry& g, const VertexFans
     return shell;
 }
 
-bool shells_agree_with_winding_number(const PartGeometry& g, const VertexFans& fans) {
+bool shells_agree_with_winding_number(const PartGeometry& g, const VertexFans& fans, const std::vector<char>& sliver) {
     uint32_t shells = 0;
     const std::vector<uint32_t> shell = shell_of_triangles(g, fans, &shells);
     // Each shell's largest face that is not a sliver: the most room to probe beside it.
     std::vector<uint32_t> face(shells, UINT32_MAX);
     std::vector<double> twice_area(shells, 0.0);
     for (size_t t = 0; t < g.tri.size(); ++t) {
-        if (is_sliver(g, t)) continue;
+        if (sliver[t]) continue;
         const auto& tr = g.tri[t];
         const double a2 = (g.v[tr[1]] - g.v[tr[0]]).cross(g.v[tr[2]] - g.v[tr[0]]).norm();
         if (a2 > twice_area[shell[t]]) twice_area[shell[t]] = a2, face[shell[t]] = uint32_t(t);

@@ -15,6 +15,8 @@ namespace cadmate {
 // A triangle too thin for its normal to mean anything (twice its area below 1e-4 of its
 // longest edge squared).
 bool is_sliver(const PartGeometry& g, size_t t);
+// is_sliver of every triangle: computed once by the build, read by its checks below.
+std::vector<char> sliver_triangles(const PartGeometry& g);
 
 // The triangles around each vertex: those of vertex i are tris[start[i] .. start[i + 1]).
 struct VertexFans {
@@ -26,8 +28,8 @@ VertexFans vertex_fans(const PartGeometry& g);
 // provably disjoint (separating axes, the sweep's margin), or some two that share exactly
 // one vertex meet elsewhere. Read g's v and tri, and its BVH for the first half.
 bool pairs_without_shared_vertex_cross(const PartGeometry& g);
-bool fan_pairs_cross(const PartGeometry& g, const VertexFans& fans);
-bool surface_crosses_itself(const PartGeometry& g, const VertexFans& fans);
+bool fan_pairs_cross(const PartGeometry& g, const VertexFans& fans, const std::vector<char>& sliver);
+bool surface_crosses_itself(const PartGeometry& g, const VertexFans& fans, const std::vector<char>& sliver);
 
 // Per vertex, 1 where its triangles form more than one edge-connected fan (two sheets that
 // touch at a point): the angle-weighted pseudo-normal there is not the theorem's.
@@ -43,6 +45,6 @@ std::vector<uint32_t> shell_of_triangles(const PartGeometry& g, const VertexFans
 // another (2 inside, 1 between) fails. Probes each shell's largest non-sliver face just off
 // its centre; false when one disagrees or a shell has no face to probe. Reads g as built, with
 // g.closed set (the probes ask the shortcut).
-bool shells_agree_with_winding_number(const PartGeometry& g, const VertexFans& fans);
+bool shells_agree_with_winding_number(const PartGeometry& g, const VertexFans& fans, const std::vector<char>& sliver);
 
 }  // namespace cadmate
