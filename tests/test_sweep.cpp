@@ -12,6 +12,7 @@
 #include <oneapi/tbb/task_arena.h>
 
 #include "core/rng.hpp"
+#include "inside_test_util.hpp"
 #include "mesh_builders.hpp"
 #include "sweep/part_geometry.hpp"
 #include "sweep/sweep.hpp"
@@ -293,13 +294,7 @@ namespace {
 // Two overlapping boxes in one mesh: closed by its edges, not a clean solid (winding number 2
 // in the overlap, pseudo-normals wrong near the inner faces): the build's checks must turn the
 // pseudo-normal shortcut off.
-Mesh overlapping_boxes() {
-    Mesh m = box(1.0, 1.0, 1.0), b = box(1.0, 1.0, 1.0);
-    const uint32_t off = uint32_t(m.vertices.size());
-    for (auto v : b.vertices) m.vertices.push_back(v + Eigen::Vector3f(0.5f, 0.3f, 0.2f));
-    for (auto t : b.triangles) m.triangles.push_back({t[0] + off, t[1] + off, t[2] + off});
-    return m;
-}
+Mesh overlapping_boxes() { return inside_test::merged(box(1.0, 1.0, 1.0), box(1.0, 1.0, 1.0), Eigen::Vector3f(0.5f, 0.3f, 0.2f)); }
 }  // namespace
 
 // The cache builds an assembly's distinct meshes in parallel (and a part's checks and
