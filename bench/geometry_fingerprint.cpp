@@ -37,8 +37,8 @@ double print_parts(const std::vector<Assembly>& assemblies) {
             const auto t0 = std::chrono::steady_clock::now();
             tbb::task_arena(1).execute([&] { g = build_part_geometry(*part.mesh); });
             seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            std::printf("%s %s verts %zu tris %zu watertight %d closed %d nodes %zu deep", a.id.c_str(), part.id.c_str(),
-                        g->v.size(), g->tri.size(), int(g->watertight), int(g->closed), g->bvh.nodes.size());
+            std::printf("%s %s verts %zu tris %zu integer_winding %d closed %d nodes %zu deep", a.id.c_str(), part.id.c_str(),
+                        g->v.size(), g->tri.size(), int(g->integer_winding), int(g->closed), g->bvh.nodes.size());
             for (const DeepPoint& d : g->deep)
                 std::printf(" (%016" PRIx64 " %016" PRIx64 " %016" PRIx64 " %016" PRIx64 ")", bits(d.p.x()),
                             bits(d.p.y()), bits(d.p.z()), bits(d.depth));

@@ -87,7 +87,7 @@ void expect_hierarchical_near_exact(const PartGeometry& g, const std::string& wh
 TEST(InsideNess, ChecksKeepTheShortcutExactlyOnCleanSolids) {
     for (const Case& c : synthetic_cases()) {
         const auto g = build_part_geometry(c.mesh);
-        ASSERT_TRUE(g->watertight) << c.name << ": every case is closed by its edges, consistently oriented";
+        ASSERT_TRUE(g->integer_winding) << c.name << ": every case is closed by its edges, consistently oriented";
         EXPECT_EQ(g->closed, c.clean) << c.name;
         EXPECT_GT(expect_inside_is_exact(*g, c.name, 7, 1500), 1000u) << c.name;
     }
@@ -97,7 +97,7 @@ TEST(InsideNess, ChecksKeepTheShortcutExactlyOnCleanSolids) {
 // winding number still gives the exact one's answer away from the crack.
 TEST(InsideNess, OpenMeshesUseTheWindingNumber) {
     const auto g = build_part_geometry(cracked_box());
-    EXPECT_FALSE(g->watertight);
+    EXPECT_FALSE(g->integer_winding);
     EXPECT_FALSE(g->closed);
     EXPECT_GT(expect_inside_is_exact(*g, "cracked box", 11, 1500), 1000u);
 }
@@ -165,7 +165,7 @@ TEST(InsideNess, RealPartsAgreeWithTheExactWindingNumber) {
         const auto g = real_part_geometry(root / c.assembly, c.part);
         ASSERT_NE(g, nullptr);
         const std::string what = std::string(c.assembly) + " " + c.part;
-        EXPECT_TRUE(g->watertight) << what;
+        EXPECT_TRUE(g->integer_winding) << what;
         EXPECT_EQ(g->closed, c.shortcut) << what;
         EXPECT_GT(expect_inside_is_exact(*g, what, 13, 600), 400u) << what;
         expect_hierarchical_near_exact(*g, what, 19, 200);
@@ -190,7 +190,7 @@ TEST(InsideNess, CrossingSurfacesLoseTheShortcut) {
     if (!fs::is_directory(dir)) GTEST_SKIP() << "real data folder " << dir << " not found; skipping";
     const auto g = real_part_geometry(dir, "Part_2");
     ASSERT_NE(g, nullptr);
-    ASSERT_TRUE(g->watertight);
+    ASSERT_TRUE(g->integer_winding);
     EXPECT_FALSE(g->closed);
     const Vec3 p(2.3597, -0.0423562, 0.463196);
     EXPECT_NEAR(winding_number_exact(*g, p), 0.0, 1e-6);

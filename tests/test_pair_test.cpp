@@ -10,6 +10,7 @@
 #include <string>
 
 #include "collision_reference.hpp"
+#include "inside_test_util.hpp"
 #include "core/rng.hpp"
 #include "mesh_builders.hpp"
 #include "sweep/pair_test.hpp"
@@ -262,17 +263,11 @@ TEST(PairTest, ClearanceIsUsefulForSeparatedParts) {
 // at random (or like A, for face-on contacts), has its lowest feature along u put on a
 // random point of that triangle, then pushed o along -u, o uniform in [-5 eps, 5 eps] (one
 // pair in four in [0, 0.4 eps]: overlapping but clear).
-TEST(PairTest, RandomPairsNearContactAgreeWithReference) {
-    const std::vector<Shape> shapes = {
-        shape("cube(1)", cube(1)),
-        shape("box(1.5, 0.7, 0.5)", box(1.5, 0.7, 0.5)),
-        shape("box(3, 0.5, 0.6)", box(3, 0.5, 0.6)),
-        shape("cube(0.5)", cube(0.5)),
-        shape("cylinder(0.4, 1.2, 16 inscribed)", cylinder(0.4, 1.2, 16, Polygon::Inscribed)),
-        shape("cylinder(0.6, 0.5, 12 circumscribed)", cylinder(0.6, 0.5, 12, Polygon::Circumscribed)),
-    };
-    Rng rng(20240611);
-    const int kPairs = 300;
+// Random pairs of `shapes` placed near contact (a random surface point of A, B's lowest
+// feature along its normal pushed in by up to 5 eps or pulled out), each verdict against the
+// brute-force reference's bracket of max(P, D), and every clearance checked by a push.
+void expect_random_pairs_agree_with_reference(const std::vector<Shape>& shapes, uint64_t seed, int kPairs) {
+    Rng rng(seed);
     int collide = 0, clear = 0, ambiguous = 0, clear_overlapping = 0, disagreements = 0;
     for (int trial = 0; trial < kPairs; ++trial) {
         const Shape& A = shapes[rng.next() % shapes.size()];
@@ -340,6 +335,49 @@ TEST(PairTest, RandomPairsNearContactAgreeWithReference) {
     EXPECT_EQ(disagreements, 0);
 }
 
+TEST(PairTest, RandomPairsNearContactAgreeWithReference) {
+    const std::vector<Shape> shapes = {
+        shape("cube(1)", cube(1)),
+        shape("box(1.5, 0.7, 0.5)", box(1.5, 0.7, 0.5)),
+        shape("box(3, 0.5, 0.6)", box(3, 0.5, 0.6)),
+        shape("cube(0.5)", cube(0.5)),
+        shape("cylinder(0.4, 1.2, 16 inscribed)", cylinder(0.4, 1.2, 16, Polygon::Inscribed)),
+        shape("cylinder(0.6, 0.5, 12 circumscribed)", cylinder(0.6, 0.5, 12, Polygon::Circumscribed)),
+    };
+    expect_random_pairs_agree_with_reference(shapes, 20240611, 300);
+}
+
+// Two boxes welded along a common edge (its four faces, two each way, make it non-manifold):
+// not watertight, so no pseudo-normal shortcut, but every edge is walked equally often each
+// way, so the winding number is an integer off the surface and the pair test may use its
+// disjointness and shifted-patch certificates (real AutoMate parts such as 00471's Part_1 are
+// like this). Their verdicts must still be the reference's, with this part on either side.
+TEST(PairTest, BoxesWeldedAlongAnEdgeAgreeWithReference) {
+    Mesh m = inside_test::merged(box(0.8, 0.8, 1), box(0.8, 0.8, 1), Eigen::Vector3f(0.8f, 0.8f, 0));
+    // The second box's copies of the two shared corners replaced by the first box's.
+    const uint32_t n = uint32_t(m.vertices.size() / 2);
+    for (auto& t : m.triangles)
+        for (uint32_t& i : t)
+            for (uint32_t j = 0; j < n; ++j)
+                if (i >= n && m.vertices[i] == m.vertices[j]) i = j;
+    const MeshTopology topo = mesh_topology(m);
+    ASSERT_EQ(topo.nonmanifold_edges, 1u);
+    ASSERT_EQ(topo.unbalanced_edges, 0u);
+    const Shape welded = shape("two boxes welded along an edge", m);
+    ASSERT_TRUE(welded.geom->integer_winding);
+    ASSERT_FALSE(welded.geom->closed);
+    // Pairs with the welded part on both sides, and the reentrant corner at the weld (where
+    // a patch meets both boxes) reached by a small cube.
+    const std::vector<Shape> shapes = {welded, welded, shape("cube(0.5)", cube(0.5)),
+                                       shape("cylinder(0.3, 0.9, 12 inscribed)", cylinder(0.3, 0.9, 12, Polygon::Inscribed))};
+    expect_random_pairs_agree_with_reference(shapes, 20261218, 300);
+    // A cube tucked into the reentrant corner beside the weld, flush with both boxes' faces
+    // there: clear; pushed 3 eps into one of them: a collision.
+    const Shape small = shape("cube(0.4)", cube(0.4));
+    expect_verdict(false, welded, kOrigin, small, at(0.6, 0.2, 0));
+    expect_verdict(true, welded, kOrigin, small, at(0.6 - 3 * kEps, 0.2, 0));
+}
+
 // A fold: a tetrahedron of height 1e-6 over a unit triangle is watertight, but at each base
 // vertex the base's -z and the sides' nearly +z cancel, so the pseudo-normals there are
 // numerically arbitrary. Such vertices and fin edges must go to the winding number (they
@@ -350,7 +388,7 @@ TEST(PairTest, FoldedFeaturesAreDecidedByTheWindingNumber) {
     m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.3f, 0.3f, 1e-6f}};
     m.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
     const auto g = build_part_geometry(m);
-    ASSERT_TRUE(g->watertight);
+    ASSERT_TRUE(g->integer_winding);
     for (int i = 0; i < 3; ++i) EXPECT_FALSE(g->vertex_reliable[i]) << "base vertex " << i;
     for (size_t t = 0; t < g->tri.size(); ++t)
         for (int k = 0; k < 3; ++k) {

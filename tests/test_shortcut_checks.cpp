@@ -57,7 +57,7 @@ Mesh boxes_sharing_a_corner(uint32_t* shared) {
 // g as built, but asking the shortcut whatever the build decided: what the shell probes test.
 PartGeometry asking_the_shortcut(const Mesh& m) {
     PartGeometry g = *build_part_geometry(m);
-    g.closed = g.watertight;
+    g.closed = g.integer_winding;
     return g;
 }
 
@@ -110,7 +110,7 @@ TEST(ShortcutChecks, PinchedVerticesAreExactlyWhereTwoFansMeet) {
     }
     uint32_t shared = 0;
     const auto g = build_part_geometry(boxes_sharing_a_corner(&shared));
-    ASSERT_TRUE(g->watertight);
+    ASSERT_TRUE(g->integer_winding);
     const std::vector<char> pinched = pinched_vertices(*g, vertex_fans(*g));
     for (size_t i = 0; i < pinched.size(); ++i) {
         EXPECT_EQ(pinched[i], i == shared) << "vertex " << i;
@@ -178,7 +178,7 @@ TEST(ShortcutChecks, ShellProbesFindInsideOutAndNestedShells) {
     };
     for (const Probe& c : cases) {
         const PartGeometry g = asking_the_shortcut(c.mesh);
-        ASSERT_TRUE(g.watertight) << c.name;
+        ASSERT_TRUE(g.integer_winding) << c.name;
         EXPECT_EQ(shells_agree_with_winding_number(g, vertex_fans(g), sliver_triangles(g)), c.agree) << c.name;
         EXPECT_EQ(build_part_geometry(c.mesh)->closed, c.agree) << c.name;
     }
@@ -191,7 +191,7 @@ TEST(ShortcutChecks, ShellProbesFindInsideOutAndNestedShells) {
 TEST(ShortcutChecks, ASmallNestedShellNoGridPointSeesLosesTheShortcut) {
     const Mesh m = merged(box(2, 2, 2), box(0.02, 0.02, 0.02), Eigen::Vector3f(0.95f, 0.95f, 0.95f));
     const auto g = build_part_geometry(m);
-    ASSERT_TRUE(g->watertight);
+    ASSERT_TRUE(g->integer_winding);
     EXPECT_FALSE(shells_agree_with_winding_number(asking_the_shortcut(m), vertex_fans(*g), sliver_triangles(*g)));
     EXPECT_FALSE(g->closed);
     EXPECT_GT(expect_inside_is_exact(*g, "small nested box", 29, 1500), 1000u);
@@ -205,7 +205,7 @@ TEST(ShortcutChecks, ASmallNestedShellNoGridPointSeesLosesTheShortcut) {
 TEST(ShortcutChecks, AFlatClosedSurfaceHasNoShortcutAndNoInside) {
     const Mesh m{{Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(1, 0, 0), Eigen::Vector3f(0, 1, 0)}, {{0, 1, 2}, {0, 2, 1}}};
     const auto g = build_part_geometry(m);
-    ASSERT_TRUE(g->watertight);
+    ASSERT_TRUE(g->integer_winding);
     EXPECT_FALSE(shells_agree_with_winding_number(asking_the_shortcut(m), vertex_fans(*g), sliver_triangles(*g)));
     EXPECT_FALSE(g->closed);
     for (double z : {-0.3, -1e-4, 1e-4, 0.3}) EXPECT_FALSE(inside(*g, Vec3(0.2, 0.2, z))) << z;

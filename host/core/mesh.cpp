@@ -32,6 +32,7 @@ MeshTopology mesh_topology(const Mesh& m) {
     MeshTopology topo;
     for (const auto& [key, e] : edges) {
         const uint32_t uses = e.forward + e.backward;
+        if (e.forward != e.backward) ++topo.unbalanced_edges;
         if (uses == 1) ++topo.open_edges;
         else if (uses > 2) ++topo.nonmanifold_edges;
         else if (e.forward != 1) ++topo.misoriented_edges;

@@ -177,7 +177,7 @@ hd::GeomView view(const PartGeometry& g) {
     v.num_deep = uint32_t(g.deep.size());
     v.box_lo = to_hd(g.box.lo);
     v.box_hi = to_hd(g.box.hi);
-    v.watertight = g.watertight;
+    v.integer_winding = g.integer_winding;
     v.closed = g.closed;
     return v;
 }
@@ -206,8 +206,9 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
     const std::vector<char> sliver = sliver_triangles(*g);
     {
         const MeshTopology topo = mesh_topology(mesh);
-        g->watertight = topo.closed() && topo.misoriented_edges == 0 && !g->tri.empty();
-        g->closed = g->watertight;  // until the checks below say otherwise
+        g->integer_winding = topo.unbalanced_edges == 0 && !g->tri.empty();
+        // The pseudo-normal theorem needs a 2-manifold: watertight, until the checks below say otherwise.
+        g->closed = topo.closed() && topo.misoriented_edges == 0 && !g->tri.empty();
         // Pseudo-normals: angle-weighted at vertices, the two faces' sum along edges.
         g->vertex_normal.assign(g->v.size(), Vec3::Zero());
         std::vector<double> angle_sum(g->v.size(), 0.0);

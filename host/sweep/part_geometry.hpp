@@ -34,10 +34,14 @@ struct PartGeometry {
     std::vector<Vec3> edge_normal;       // per triangle edge (3 t + k: edge k -> k+1): sum of both faces' normals
     std::vector<char> vertex_reliable;   // no sliver triangle around the vertex: its pseudo-normal is trustworthy
     std::vector<char> edge_reliable;     // per triangle edge, as edge_normal
-    // Every edge shared by exactly two triangles in opposite directions: the winding number is
-    // an integer, constant on each connected piece of space off the surface.
-    bool watertight = false;
-    bool closed = false;                 // watertight and passed shortcut_checks.hpp: inside-ness by pseudo-normals
+    // Every edge walked as often one way as the other (watertight, or non-manifold edges whose
+    // faces pair up: four along an edge, two each way): the surface is a closed 2-cycle, so
+    // the winding number is an integer, constant on each connected piece of space off it.
+    // What the pair test's disjointness certificates and the chunk certificate need.
+    bool integer_winding = false;
+    // Watertight (every edge shared by exactly two triangles in opposite directions) and passed
+    // shortcut_checks.hpp: inside-ness by pseudo-normals.
+    bool closed = false;
     Bvh bvh;
     std::vector<WindingMoment> moments;  // parallel to bvh.nodes
     std::vector<hd::NodeSlab> slabs;     // parallel to bvh.nodes (touched-triangle pruning)

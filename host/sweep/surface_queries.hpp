@@ -22,7 +22,7 @@ void triangles_within(const PartGeometry& g, const Vec3& x, double r, std::vecto
 
 // Appends to `out` every triangle of g not provably disjoint from triangle (a, b, c)
 // (separating axes with rounding margin tau; see triangle_pair.hpp). Stops and
-// returns false once more than max_count would be listed. On a watertight mesh, an empty
+// returns false once more than max_count would be listed. On a mesh of integer winding number, an empty
 // list means the winding number is the same at every point of (a, b, c).
 bool triangles_touching(const PartGeometry& g, const Vec3& a, const Vec3& b, const Vec3& c, double tau,
                         std::vector<uint32_t>& out, size_t max_count);

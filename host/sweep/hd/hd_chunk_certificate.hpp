@@ -4,7 +4,7 @@
 // its own pair test.
 //
 // Claim proven, for the moving part X over s in [s0, s1] of one Euler-linear action and a
-// fixed part Y (both watertight): every surface point of X is at most kChunkShift * eps deep
+// fixed part Y (both of integer winding number, PartGeometry::integer_winding): every surface point of X is at most kChunkShift * eps deep
 // in Y, and every surface point of Y at most that deep in X, at every s. Then P <= eps at
 // every pose of the chunk, so test_pair can only clear there on its surfaces' part (its lower
 // bounds are depths of surface points) and its verdict is test_pair_shallow_surfaces' (the
@@ -18,7 +18,7 @@
 //  - a patch (a BVH leaf's triangles) moved by v, |v| <= kChunkShift * eps, that a separating
 //    axis proves disjoint from every triangle of the other part over the whole chunk (the
 //    static triangle against the swept hull grown by mu) never meets the other part's
-//    surface; the moved patch is connected, so it stays on one side (watertight: the winding
+//    surface; the moved patch is connected, so it stays on one side (integer winding: the winding
 //    number is constant off the surface, also as the surface moves), and one point outside at
 //    one s puts all of it outside at every s: every point of the patch is within |v| of free
 //    space, its depth at most |v|;
@@ -508,8 +508,8 @@ private:
 // cache: nullptr or a SweptCache sized for X whose stamp no entry holds yet.
 CADMATE_HD bool surfaces_shallow_over_chunk(const GeomView& X, const GeomView& Y, const ChunkMotion& m, double eps,
                                             SweptCache* cache) {
-    // Constant sides off the surface need integer winding numbers: watertight parts only.
-    if (!X.watertight || !Y.watertight || X.num_tri == 0 || Y.num_tri == 0) return false;
+    // Constant sides off the surface need integer winding numbers.
+    if (!X.integer_winding || !Y.integer_winding || X.num_tri == 0 || Y.num_tri == 0) return false;
     const double shift = kChunkShift * eps;
     // One direction at a time (each holds a near list of kMaxNear triangles).
     {

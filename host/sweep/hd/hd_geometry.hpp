@@ -60,7 +60,7 @@ struct GeomView {
     const Deep* deep = nullptr;
     uint32_t num_tri = 0, num_nodes = 0, num_deep = 0;
     V3 box_lo{0, 0, 0}, box_hi{0, 0, 0};  // local bounding box
-    bool watertight = false;
+    bool integer_winding = false;
     bool closed = false;
 };
 

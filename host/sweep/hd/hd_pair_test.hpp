@@ -82,14 +82,14 @@ public:
                 V3 centre{0, 0, 0};
                 for (uint32_t i = n.first; i < n.first + n.count && np + 3 <= 24; ++i)
                     for (int k = 0; k < 3; ++k) centre += (pts[np++] = map(vert(X_, X_.prims[i], k)));
-                if (Y_.watertight && !separation_wanted() && n.count > 1 && np == int(3 * n.count) &&
+                if (Y_.integer_winding && !separation_wanted() && n.count > 1 && np == int(3 * n.count) &&
                     leaf_outside(n, pts, hint)) {
                     ++patches;
                     contact = true;
                     continue;
                 }
-                // (A watertight Y has the cheaper disjointness certificates.)
-                if (!Y_.watertight && n.count > 1 && np == int(3 * n.count)) {
+                // (A Y of integer winding number has the cheaper disjointness certificates.)
+                if (!Y_.integer_winding && n.count > 1 && np == int(3 * n.count)) {
                     centre = centre / double(np);
                     double rho = 0;
                     for (int k = 0; k < np; ++k) rho = dmax(rho, norm(pts[k] - centre));
@@ -139,7 +139,7 @@ private:
 
     CADMATE_HD V3 map(V3 p) const { return R_ * p + t_; }
 
-    // A node (or, on a Y that is not watertight, a patch) far from Y's surface (d > eps) whose
+    // A node (or, on a Y whose winding number is not an integer, a patch) far from Y's surface (d > eps) whose
     // ball still reaches it is split rather than cleared by a bound only when that can raise the
     // sweep's clearance enough to skip poses: its separation bound d - rho is below the goal.
     // The rules depend only on the pose and the tolerances, so dense and skipping sweeps, which
@@ -278,7 +278,7 @@ private:
             return +1;
         }
         nearest = dmin(nearest, d);
-        if (Y_.watertight && !g_inside && separation_wanted()) {
+        if (Y_.integer_winding && !g_inside && separation_wanted()) {
             // Exact distance to Y's surface (capped at the goal): a positive one proves the
             // patch disjoint from the surface, hence outside like g, and is its separation.
             const double sep = surface_distance_to_triangle(Y_, a, b, c, separation_goal(), kSeparationTau);
@@ -286,10 +286,10 @@ private:
                 separation = dmin(separation, sep);
                 return 0;
             }
-        } else if (!Y_.watertight && refine_separation(d, rho)) {
+        } else if (!Y_.integer_winding && refine_separation(d, rho)) {
             return -1;
         }
-        if (Y_.watertight && outside_certificate(a, b, c, g_inside)) {
+        if (Y_.integer_winding && outside_certificate(a, b, c, g_inside)) {
             contact = true;
             return 0;
         }
@@ -300,9 +300,9 @@ private:
         }
         // Upper bounds on the depth of every point of the patch: the ball bound, and the
         // distance to the single flat region of Y nearest g (convex, so its max is at a
-        // vertex). On a watertight Y the inside region ends at the surface, so a patch whose
+        // vertex). On a Y of integer winding number the inside region ends at the surface, so a patch whose
         // centre is outside reaches no deeper than rho.
-        double ub = (Y_.watertight && !g_inside ? 0.0 : d) + rho;
+        double ub = (Y_.integer_winding && !g_inside ? 0.0 : d) + rho;
         if (ub >= tol_.eps + tol_.delta) {
             planar_region(Y_, hit.tri, near_, near_count_, region_);
             if (region_.valid)
@@ -332,7 +332,7 @@ private:
         return lean_direction(touching_count_, [&](uint32_t i) { return Y_.normal[touching_[i]]; }, dir);
     }
 
-    // Outside certificate for a watertight Y. A patch that meets none of Y's triangles lies in
+    // Outside certificate for a Y of integer winding number. A patch that meets none of Y's triangles lies in
     // one piece of space off Y's surface, where the winding number is constant: g outside puts
     // the whole patch outside. A patch that only touches Y is moved by v, |v| = kShift * eps,
     // away from the triangles it touches; if the moved patch meets none and one point of it is

@@ -391,8 +391,8 @@ CADMATE_HD bool visit_triangles_touching(const GeomView& g, V3 a, V3 b, V3 c, do
 }
 
 // Writes to out every triangle of g not provably disjoint from (a, b, c); false once more
-// than max_count would be listed (out holds at least max_count entries). On a watertight
-// mesh an empty list means the winding number is the same at every point of (a, b, c).
+// than max_count would be listed (out holds at least max_count entries). On a mesh of
+// integer winding number (every edge walked equally often each way) an empty list means the winding number is the same at every point of (a, b, c).
 CADMATE_HD bool triangles_touching(const GeomView& g, V3 a, V3 b, V3 c, double tau, uint32_t* out, uint32_t* count,
                                    uint32_t max_count) {
     return visit_triangles_touching(
