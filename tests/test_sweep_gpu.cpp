@@ -188,6 +188,32 @@ TEST(GpuSweep, MatchesCpuSweepOnRealAssemblies) {
 #endif
 }
 
+// The real parts whose winding number is not an integer (open, misoriented or unpaired
+// non-manifold edges: AutoMate 01132, 00117, 00192) go through the gradient-bound certificates
+// (hd::winding_gradient_bound over the uploaded boundary edges): the GPU must agree there too.
+TEST(GpuSweep, MatchesCpuSweepOnRealPartsWithBoundaryEdges) {
+    SKIP_WITHOUT_GPU();
+#if defined(CADMATE_HAVE_CUDA)
+    const char* env = std::getenv("CADMATE_REAL_DATA");
+    const std::string dir = env ? env : CADMATE_REAL_DATA_DIR;
+    if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no real data at " << dir;
+    Dataset d = load_dataset(dir);
+    std::vector<Assembly> kept;
+    for (auto& a : d.assemblies) {
+        bool open = false;
+        for (const auto& p : a.parts) open = open || mesh_topology(*p.mesh).unbalanced_edges > 0;
+        if (open && a.has_order && kept.size() < 3) kept.push_back(std::move(a));
+    }
+    ASSERT_FALSE(kept.empty()) << "the real set has parts with boundary edges";
+    Batch b;
+    make_batch(b, std::move(kept), 3, 11);
+    SweepOptions opt;
+    const auto gpu = gpu::sweep_moves_cuda(b.refs, opt);
+    for (size_t i = 0; i < b.refs.size(); ++i)
+        expect_same(sweep_move(*b.refs[i].assembly, *b.refs[i].geometry, *b.refs[i].move, opt), gpu[i], i);
+#endif
+}
+
 // The certificate kernel against its CPU twin (the same hd source with the CPU's cache): random
 // motions of a peg in and around its tight hole and of a block on a face, some proven, some
 // refused; every verdict must match.

@@ -150,6 +150,31 @@ void grid_check_inside(PartGeometry& g) {
     if (disagree) g.closed = false;
 }
 
+// The edges of g's boundary chain: those walked more often one way than the other, each with
+// its multiplicity times its length over 4 pi (hd::BoundaryEdge). Sorted by vertex pair, so the
+// list (and any sum over it) is the same from run to run.
+std::vector<hd::BoundaryEdge> boundary_edges(const PartGeometry& g) {
+    std::unordered_map<uint64_t, int> walked;  // (min, max) -> times walked min -> max minus max -> min
+    for (const auto& t : g.tri)
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t a = t[k], b = t[(k + 1) % 3];
+            if (a == b) continue;
+            walked[(uint64_t(std::min(a, b)) << 32) | std::max(a, b)] += a < b ? 1 : -1;
+        }
+    std::vector<uint64_t> keys;
+    for (const auto& [key, m] : walked)
+        if (m != 0) keys.push_back(key);
+    std::sort(keys.begin(), keys.end());
+    std::vector<hd::BoundaryEdge> out;
+    out.reserve(keys.size());
+    for (const uint64_t key : keys) {
+        const Vec3& a = g.v[key >> 32];
+        const Vec3& b = g.v[key & 0xffffffffu];
+        out.push_back({to_hd(a), to_hd(b), std::abs(walked[key]) * (b - a).norm() / (4.0 * M_PI)});
+    }
+    return out;
+}
+
 }  // namespace
 
 // view() hands PartGeometry's Eigen-typed arrays to the shared code as plain structs.
@@ -172,6 +197,8 @@ hd::GeomView view(const PartGeometry& g) {
     v.moments = reinterpret_cast<const hd::Moment*>(g.moments.data());
     v.slabs = g.slabs.size() == g.bvh.nodes.size() ? g.slabs.data() : nullptr;
     v.deep = reinterpret_cast<const hd::Deep*>(g.deep.data());
+    v.boundary = g.boundary.data();
+    v.num_boundary = uint32_t(g.boundary.size());
     v.num_tri = uint32_t(g.tri.size());
     v.num_nodes = uint32_t(g.tri.empty() ? 0 : g.bvh.nodes.size());
     v.num_deep = uint32_t(g.deep.size());
@@ -279,6 +306,7 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
         if (g->closed && !shells_agree_with_winding_number(*g, fans, sliver)) g->closed = false;
         grid_check_inside(*g);
         compute_deep_points(*g);
+        if (!g->integer_winding) g->boundary = boundary_edges(*g);
     }
     return g;
 }

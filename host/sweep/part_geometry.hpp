@@ -46,6 +46,7 @@ struct PartGeometry {
     std::vector<WindingMoment> moments;  // parallel to bvh.nodes
     std::vector<hd::NodeSlab> slabs;     // parallel to bvh.nodes (touched-triangle pruning)
     std::vector<DeepPoint> deep;         // deepest first
+    std::vector<hd::BoundaryEdge> boundary;  // the unbalanced edges (none when integer_winding)
     Aabb box;                            // local bounding box
     double radius = 0;                   // max |v| (the local origin is the bbox centre)
 };

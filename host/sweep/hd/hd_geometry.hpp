@@ -40,6 +40,14 @@ struct NodeSlab {
     double lo, hi;
 };
 
+// An edge of a surface whose winding number is not an integer, walked `m` more times one way
+// than the other (its multiplicity in the surface's boundary chain): weight = |m| * length / (4 pi).
+// Off the surface the winding number's gradient is the Biot-Savart field of these edges alone.
+struct BoundaryEdge {
+    V3 a, b;
+    double weight;
+};
+
 struct Deep {
     V3 p;          // part-local point inside the part
     double depth;  // its distance to the part's surface
@@ -58,7 +66,8 @@ struct GeomView {
     const Moment* moments = nullptr;    // parallel to nodes
     const NodeSlab* slabs = nullptr;    // parallel to nodes (nullptr: none)
     const Deep* deep = nullptr;
-    uint32_t num_tri = 0, num_nodes = 0, num_deep = 0;
+    const BoundaryEdge* boundary = nullptr;  // empty when integer_winding
+    uint32_t num_tri = 0, num_nodes = 0, num_deep = 0, num_boundary = 0;
     V3 box_lo{0, 0, 0}, box_hi{0, 0, 0};  // local bounding box
     bool integer_winding = false;
     bool closed = false;

@@ -262,7 +262,10 @@ private:
             return 0;
         }
         const double d = hit.dist;
-        const bool g_inside = inside_given_closest(Y_, g, hit);
+        // On a Y whose winding number is not an integer, inside-ness is the winding number's
+        // (Y is not closed): keep its value w_g for the gradient-bound certificates below.
+        double w_g = 0;
+        const bool g_inside = Y_.integer_winding ? inside_given_closest(Y_, g, hit) : (w_g = winding_number(Y_, g)) >= 0.5;
         if (d > rho) {
             // The patch does not reach Y's surface: all of it is on g's side.
             if (!g_inside) {
@@ -278,9 +281,12 @@ private:
             return +1;
         }
         nearest = dmin(nearest, d);
-        if (Y_.integer_winding && !g_inside && separation_wanted()) {
+        if (!g_inside && separation_wanted() &&
+            (Y_.integer_winding || off_surface_ball_outside(w_g, rho, winding_gradient_bound(Y_, g, rho)))) {
             // Exact distance to Y's surface (capped at the goal): a positive one proves the
-            // patch disjoint from the surface, hence outside like g, and is its separation.
+            // patch disjoint from the surface, hence outside like g (on a Y whose winding
+            // number is not an integer, by the gradient bound just checked), and is its
+            // separation.
             const double sep = surface_distance_to_triangle(Y_, a, b, c, separation_goal(), kSeparationTau);
             if (sep > 0) {
                 separation = dmin(separation, sep);
@@ -289,7 +295,7 @@ private:
         } else if (!Y_.integer_winding && refine_separation(d, rho)) {
             return -1;
         }
-        if (Y_.integer_winding && outside_certificate(a, b, c, g_inside)) {
+        if (outside_certificate(a, b, c, g, rho, g_inside, w_g)) {
             contact = true;
             return 0;
         }
@@ -300,9 +306,17 @@ private:
         }
         // Upper bounds on the depth of every point of the patch: the ball bound, and the
         // distance to the single flat region of Y nearest g (convex, so its max is at a
-        // vertex). On a Y of integer winding number the inside region ends at the surface, so a patch whose
-        // centre is outside reaches no deeper than rho.
-        double ub = (Y_.integer_winding && !g_inside ? 0.0 : d) + rho;
+        // vertex). On a Y of integer winding number the inside region ends at the surface, so
+        // a patch whose centre is outside reaches no deeper than rho: an inside point p of the
+        // ball is cut off from g by the surface at some q on the segment g p, and
+        // |p - q| <= rho. Elsewhere the same holds where the gradient bound keeps every point
+        // of the ball that the segment from g reaches without crossing the surface outside
+        // (worth its cost only where the bound decides).
+        const double clear_below = tol_.eps + tol_.delta;
+        const bool centre_bound =
+            !g_inside && (Y_.integer_winding || (d + rho >= clear_below && rho < clear_below &&
+                                                 off_surface_ball_outside(w_g, rho, winding_gradient_bound(Y_, g, rho))));
+        double ub = (centre_bound ? 0.0 : d) + rho;
         if (ub >= tol_.eps + tol_.delta) {
             planar_region(Y_, hit.tri, near_, near_count_, region_);
             if (region_.valid)
@@ -332,22 +346,34 @@ private:
         return lean_direction(touching_count_, [&](uint32_t i) { return Y_.normal[touching_[i]]; }, dir);
     }
 
-    // Outside certificate for a Y of integer winding number. A patch that meets none of Y's triangles lies in
-    // one piece of space off Y's surface, where the winding number is constant: g outside puts
-    // the whole patch outside. A patch that only touches Y is moved by v, |v| = kShift * eps,
-    // away from the triangles it touches; if the moved patch meets none and one point of it is
-    // outside, every point of the patch is within |v| of a point outside Y, so its depth is at
-    // most |v| < eps + delta (the depth is 1-Lipschitz). Either way the patch is clear.
-    CADMATE_HD bool outside_certificate(V3 a, V3 b, V3 c, bool g_inside) {
+    // Outside certificate. A patch (a, b, c) (centre g, radius rho) that meets none of Y's
+    // triangles lies in one piece of space off Y's surface. On a Y of integer winding number
+    // the winding number is constant there: g outside puts the whole patch outside. Elsewhere
+    // it changes by at most rho times the gradient bound along the segment from g to any point
+    // of the patch, which crosses no surface: off_surface_ball_outside at g (w_g its winding
+    // number) does the same. A patch that only touches Y is moved by v, |v| = kShift * eps,
+    // away from the triangles it touches; if the moved patch meets none and is outside by the
+    // same rules, every point of the patch is within |v| of a point outside Y, so its depth is
+    // at most |v| < eps + delta (the depth is 1-Lipschitz). Either way the patch is clear.
+    CADMATE_HD bool outside_certificate(V3 a, V3 b, V3 c, V3 g, double rho, bool g_inside, double w_g) {
+        // One gradient bound for both balls: (g + v, rho) lies in (g, rho + |v|). Computed
+        // first, since a ball that reaches Y's boundary (or changes too fast) makes listing
+        // the touched triangles pointless.
+        double grad = 0;
+        if (!Y_.integer_winding) {
+            grad = winding_gradient_bound(Y_, g, rho + kShift * tol_.eps);
+            if (!off_surface_ball_outside(0.0, rho, grad)) return false;
+        }
         touching_count_ = 0;
         if (!touching(a, b, c, kMaxTouching)) return false;
-        if (touching_count_ == 0) return !g_inside;
+        if (touching_count_ == 0) return !g_inside && (Y_.integer_winding || off_surface_ball_outside(w_g, rho, grad));
         V3 n;
         if (!shift_direction(&n)) return false;
         const V3 v = (kShift * tol_.eps) * n;
         const uint32_t near_tri = touching_[0];
         touching_count_ = 0;
         if (!touching(a + v, b + v, c + v, 0)) return false;
+        if (!Y_.integer_winding) return off_surface_ball_outside(winding_number(Y_, g + v), rho, grad);
         const V3 pts[3] = {a, b, c};
         return !moved_patch_inside(Y_, pts, 3, v, near_tri);
     }

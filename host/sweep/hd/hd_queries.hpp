@@ -523,6 +523,39 @@ CADMATE_HD double winding_number(const GeomView& g, V3 x, double beta = 2.0) {
     return (2.0 * half_angles.value() + dipoles) / (4.0 * kPi);
 }
 
+// Off the surface, the winding number's gradient is the Biot-Savart field of the surface's
+// boundary chain (the unbalanced edges, GeomView::boundary): |grad w(x)| <= sum over edges of
+// |m| * integral of dl / |x - l|^2 / (4 pi) <= sum of weight / dist(x, edge)^2. Every point of
+// the ball (c, rho) is at least dist(c, edge) - rho from an edge, so this returns an upper
+// bound of |grad w| over the ball: 0 on a surface of integer winding number, 1e300 when the
+// ball reaches a boundary edge.
+CADMATE_HD double winding_gradient_bound(const GeomView& g, V3 c, double rho) {
+    double sum = 0;
+    for (uint32_t i = 0; i < g.num_boundary; ++i) {
+        const BoundaryEdge& e = g.boundary[i];
+        const V3 ab = e.b - e.a;
+        const double len2 = norm2(ab);
+        const double s = len2 > 0 ? dmin(1.0, dmax(0.0, dot(c - e.a, ab) / len2)) : 0.0;
+        const double r = norm(c - (e.a + s * ab)) - rho;
+        if (!(r > 0)) return 1e300;
+        sum += e.weight / (r * r);
+    }
+    return sum;
+}
+
+// Slack for the hierarchical winding number's error against the exact one where the gradient
+// bound is used: its largest error on 9,000 points near the three open real parts' surfaces
+// (offsets 1e-3 to 1e-1 along the normal) was 0.072.
+constexpr double kWindingSlack = 0.15;
+
+// Every point of the ball (c, rho) that a path in the ball joins to c without crossing g's
+// surface has a winding number below 0.5 (is outside g), given w, the (hierarchical) winding
+// number at c, below 0.5 - kWindingSlack by more than the ball's gradient bound allows to change.
+// grad: winding_gradient_bound over a ball holding (c, rho).
+CADMATE_HD bool off_surface_ball_outside(double w, double rho, double grad) {
+    return w + rho * grad < 0.5 - kWindingSlack;
+}
+
 // Inside-ness of SPEC 5 (winding number >= 0.5) with the closest point already known
 // (hit = closest_point(g, x) without a cap). On closed, consistently oriented meshes the
 // winding number is 0 or 1 off the surface and equals the side given by the angle-weighted
