@@ -352,16 +352,18 @@ private:
     // it changes by at most rho times the gradient bound along the segment from g to any point
     // of the patch, which crosses no surface: off_surface_ball_outside at g (w_g its winding
     // number) does the same. A patch that only touches Y is moved by v, |v| = kShift * eps,
-    // away from the triangles it touches; if the moved patch meets none and is outside by the
-    // same rules, every point of the patch is within |v| of a point outside Y, so its depth is
-    // at most |v| < eps + delta (the depth is 1-Lipschitz). Either way the patch is clear.
+    // away from the triangles it touches; if the moved patch meets none and is outside, every
+    // point p of the patch is within |v| of a point p + v outside Y, so its depth is at most
+    // |v| < eps + delta: on an integer Y the depth is 1-Lipschitz; elsewhere p is outside too
+    // unless the segment from p to p + v crosses the surface (then dist(p, dY) <= |v|), when
+    // the bound holds over the moved patch's ball grown by |v|. Either way the patch is clear.
     CADMATE_HD bool outside_certificate(V3 a, V3 b, V3 c, V3 g, double rho, bool g_inside, double w_g) {
-        // One gradient bound for both balls: (g + v, rho) lies in (g, rho + |v|). Computed
+        // One gradient bound for both balls: (g + v, rho + |v|) lies in (g, rho + 2 |v|). Computed
         // first, since a ball that reaches Y's boundary (or changes too fast) makes listing
         // the touched triangles pointless.
         double grad = 0;
         if (!Y_.integer_winding) {
-            grad = winding_gradient_bound(Y_, g, rho + kShift * tol_.eps);
+            grad = winding_gradient_bound(Y_, g, rho + 2 * kShift * tol_.eps);
             if (!off_surface_ball_outside(0.0, rho, grad)) return false;
         }
         touching_count_ = 0;
@@ -373,7 +375,7 @@ private:
         const uint32_t near_tri = touching_[0];
         touching_count_ = 0;
         if (!touching(a + v, b + v, c + v, 0)) return false;
-        if (!Y_.integer_winding) return off_surface_ball_outside(winding_number(Y_, g + v), rho, grad);
+        if (!Y_.integer_winding) return off_surface_ball_outside(winding_number(Y_, g + v), rho + kShift * tol_.eps, grad);
         const V3 pts[3] = {a, b, c};
         return !moved_patch_inside(Y_, pts, 3, v, near_tri);
     }
