@@ -168,9 +168,11 @@ TEST(GpuSweep, GeometryCacheReusesUploadsAcrossBatches) {
 #endif
 }
 
-TEST(GpuSweep, MatchesCpuSweepOnRealAssemblies) {
-    SKIP_WITHOUT_GPU();
 #if defined(CADMATE_HAVE_CUDA)
+// GPU against CPU on random rollouts of up to `max_kept` real assemblies that `keep` takes
+// (and that have an order), `per_assembly` rollouts each.
+template <class Keep>
+void expect_gpu_matches_cpu_on_real(Keep&& keep, size_t max_kept, size_t per_assembly, uint64_t seed) {
     // CADMATE_REAL_DATA overrides the build-time path (the device machine gets a copy).
     const char* env = std::getenv("CADMATE_REAL_DATA");
     const std::string dir = env ? env : CADMATE_REAL_DATA_DIR;
@@ -178,13 +180,21 @@ TEST(GpuSweep, MatchesCpuSweepOnRealAssemblies) {
     Dataset d = load_dataset(dir);
     std::vector<Assembly> kept;
     for (auto& a : d.assemblies)
-        if (a.has_order && kept.size() < 6) kept.push_back(std::move(a));
+        if (a.has_order && kept.size() < max_kept && keep(a)) kept.push_back(std::move(a));
+    ASSERT_FALSE(kept.empty()) << "no real assembly of the kind the test wants in " << dir;
     Batch b;
-    make_batch(b, std::move(kept), 2, 8);
+    make_batch(b, std::move(kept), per_assembly, seed);
     SweepOptions opt;
     const auto gpu = gpu::sweep_moves_cuda(b.refs, opt);
     for (size_t i = 0; i < b.refs.size(); ++i)
         expect_same(sweep_move(*b.refs[i].assembly, *b.refs[i].geometry, *b.refs[i].move, opt), gpu[i], i);
+}
+#endif
+
+TEST(GpuSweep, MatchesCpuSweepOnRealAssemblies) {
+    SKIP_WITHOUT_GPU();
+#if defined(CADMATE_HAVE_CUDA)
+    expect_gpu_matches_cpu_on_real([](const Assembly&) { return true; }, 6, 2, 8);
 #endif
 }
 
@@ -194,23 +204,12 @@ TEST(GpuSweep, MatchesCpuSweepOnRealAssemblies) {
 TEST(GpuSweep, MatchesCpuSweepOnRealPartsWithBoundaryEdges) {
     SKIP_WITHOUT_GPU();
 #if defined(CADMATE_HAVE_CUDA)
-    const char* env = std::getenv("CADMATE_REAL_DATA");
-    const std::string dir = env ? env : CADMATE_REAL_DATA_DIR;
-    if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no real data at " << dir;
-    Dataset d = load_dataset(dir);
-    std::vector<Assembly> kept;
-    for (auto& a : d.assemblies) {
-        bool open = false;
-        for (const auto& p : a.parts) open = open || mesh_topology(*p.mesh).unbalanced_edges > 0;
-        if (open && a.has_order && kept.size() < 3) kept.push_back(std::move(a));
-    }
-    ASSERT_FALSE(kept.empty()) << "the real set has parts with boundary edges";
-    Batch b;
-    make_batch(b, std::move(kept), 3, 11);
-    SweepOptions opt;
-    const auto gpu = gpu::sweep_moves_cuda(b.refs, opt);
-    for (size_t i = 0; i < b.refs.size(); ++i)
-        expect_same(sweep_move(*b.refs[i].assembly, *b.refs[i].geometry, *b.refs[i].move, opt), gpu[i], i);
+    const auto open = [](const Assembly& a) {
+        for (const auto& p : a.parts)
+            if (mesh_topology(*p.mesh).unbalanced_edges > 0) return true;
+        return false;
+    };
+    expect_gpu_matches_cpu_on_real(open, 3, 3, 11);
 #endif
 }
 
