@@ -544,8 +544,8 @@ CADMATE_HD double winding_gradient_bound(const GeomView& g, V3 c, double rho) {
 }
 
 // Slack for the hierarchical winding number's error against the exact one where the gradient
-// bound is used: its largest error on 9,000 points near the three open real parts' surfaces
-// (offsets 1e-3 to 1e-1 along the normal) was 0.072.
+// bound is used: its largest error on 24,000 points near the four open real parts' surfaces
+// (offsets 1e-5 to 1e-1 along the normal; bench/winding_number_error) was 0.080.
 constexpr double kWindingSlack = 0.15;
 
 // Every point of the ball (c, rho) that a path in the ball joins to c without crossing g's
