@@ -289,7 +289,22 @@ private:
             // separation.
             const double sep = surface_distance_to_triangle(Y_, a, b, c, separation_goal(), kSeparationTau);
             if (sep > 0) {
-                separation = dmin(separation, sep);
+                if (Y_.integer_winding) {
+                    separation = dmin(separation, sep);
+                    return 0;
+                }
+                // On an open Y the clearance (separation + eps - delta) must also keep the moved
+                // patch off the winding number's 0.5 level set where it spans a hole, which a
+                // motion can reach without meeting the surface: the bound over the ball the
+                // motion sweeps. Halved a few times when it fails; none: no clearance (contact).
+                const double margin = tol_.eps - tol_.delta;
+                for (double t = sep; t >= sep / 16; t *= 0.5)
+                    if (off_surface_ball_outside(w_g, rho + t + margin, winding_gradient_bound(Y_, g, rho + t + margin))) {
+                        separation = dmin(separation, t);
+                        return 0;
+                    }
+                if (!off_surface_ball_outside(w_g, rho + margin, winding_gradient_bound(Y_, g, rho + margin))) contact = true;
+                else separation = 0;
                 return 0;
             }
         } else if (!Y_.integer_winding && refine_separation(d, rho)) {
