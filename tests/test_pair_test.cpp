@@ -362,7 +362,7 @@ TEST(PairTest, BoxesWeldedAlongAnEdgeAgreeWithReference) {
                 if (i >= n && m.vertices[i] == m.vertices[j]) i = j;
     const MeshTopology topo = mesh_topology(m);
     ASSERT_EQ(topo.nonmanifold_edges, 1u);
-    ASSERT_EQ(topo.unbalanced_edges, 0u);
+    ASSERT_TRUE(topo.unbalanced.empty());
     const Shape welded = shape("two boxes welded along an edge", m);
     ASSERT_TRUE(welded.geom->integer_winding);
     ASSERT_FALSE(welded.geom->closed);

@@ -206,7 +206,7 @@ TEST(GpuSweep, MatchesCpuSweepOnRealPartsWithBoundaryEdges) {
 #if defined(CADMATE_HAVE_CUDA)
     const auto open = [](const Assembly& a) {
         for (const auto& p : a.parts)
-            if (mesh_topology(*p.mesh).unbalanced_edges > 0) return true;
+            if (!mesh_topology(*p.mesh).unbalanced.empty()) return true;
         return false;
     };
     expect_gpu_matches_cpu_on_real(open, 3, 3, 11);

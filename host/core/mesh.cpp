@@ -32,11 +32,15 @@ MeshTopology mesh_topology(const Mesh& m) {
     MeshTopology topo;
     for (const auto& [key, e] : edges) {
         const uint32_t uses = e.forward + e.backward;
-        if (e.forward != e.backward) ++topo.unbalanced_edges;
+        if (e.forward != e.backward)
+            topo.unbalanced.push_back({uint32_t(key >> 32), uint32_t(key), int(e.forward) - int(e.backward)});
         if (uses == 1) ++topo.open_edges;
         else if (uses > 2) ++topo.nonmanifold_edges;
         else if (e.forward != 1) ++topo.misoriented_edges;
     }
+    // The map's order is not the same from run to run; sums over the edges must be.
+    std::sort(topo.unbalanced.begin(), topo.unbalanced.end(),
+              [](const auto& x, const auto& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
     return topo;
 }
 

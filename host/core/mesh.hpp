@@ -36,10 +36,16 @@ struct MeshTopology {
     size_t open_edges = 0;          // edges used by exactly one triangle
     size_t nonmanifold_edges = 0;   // edges used by three or more triangles
     size_t misoriented_edges = 0;   // shared edge walked the same way by both faces
-    // Edges walked more often one way than the other. With none, the surface is a closed
-    // 2-cycle (non-manifold edges allowed: four faces along an edge, two each way): its
-    // winding number is an integer off the surface, constant on each piece of space it cuts.
-    size_t unbalanced_edges = 0;
+    // Edges walked more often one way than the other: (a, b) with a < b and m = times walked
+    // a -> b minus b -> a, sorted by (a, b). With none, the surface is a closed 2-cycle
+    // (non-manifold edges allowed: four faces along an edge, two each way): its winding number
+    // is an integer off the surface, constant on each piece of space it cuts. Otherwise they are
+    // the surface's boundary chain.
+    struct UnbalancedEdge {
+        uint32_t a, b;
+        int m;
+    };
+    std::vector<UnbalancedEdge> unbalanced;
     bool closed() const { return open_edges == 0 && nonmanifold_edges == 0; }
 };
 

@@ -150,27 +150,15 @@ void grid_check_inside(PartGeometry& g) {
     if (disagree) g.closed = false;
 }
 
-// The edges of g's boundary chain: those walked more often one way than the other, each with
-// its multiplicity times its length over 4 pi (hd::BoundaryEdge). Sorted by vertex pair, so the
-// list (and any sum over it) is the same from run to run.
-std::vector<hd::BoundaryEdge> boundary_edges(const PartGeometry& g) {
-    std::unordered_map<uint64_t, int> walked;  // (min, max) -> times walked min -> max minus max -> min
-    for (const auto& t : g.tri)
-        for (int k = 0; k < 3; ++k) {
-            const uint32_t a = t[k], b = t[(k + 1) % 3];
-            if (a == b) continue;
-            walked[(uint64_t(std::min(a, b)) << 32) | std::max(a, b)] += a < b ? 1 : -1;
-        }
-    std::vector<uint64_t> keys;
-    for (const auto& [key, m] : walked)
-        if (m != 0) keys.push_back(key);
-    std::sort(keys.begin(), keys.end());
+// The boundary chain (mesh_topology's unbalanced edges) as the gradient bound reads it: each
+// edge's ends and its multiplicity times its length over 4 pi (hd::BoundaryEdge).
+std::vector<hd::BoundaryEdge> boundary_edges(const PartGeometry& g, const MeshTopology& topo) {
     std::vector<hd::BoundaryEdge> out;
-    out.reserve(keys.size());
-    for (const uint64_t key : keys) {
-        const Vec3& a = g.v[key >> 32];
-        const Vec3& b = g.v[key & 0xffffffffu];
-        out.push_back({to_hd(a), to_hd(b), std::abs(walked[key]) * (b - a).norm() / (4.0 * M_PI)});
+    out.reserve(topo.unbalanced.size());
+    for (const auto& e : topo.unbalanced) {
+        const Vec3& a = g.v[e.a];
+        const Vec3& b = g.v[e.b];
+        out.push_back({to_hd(a), to_hd(b), std::abs(e.m) * (b - a).norm() / (4.0 * M_PI)});
     }
     return out;
 }
@@ -233,7 +221,8 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
     const std::vector<char> sliver = sliver_triangles(*g);
     {
         const MeshTopology topo = mesh_topology(mesh);
-        g->integer_winding = topo.unbalanced_edges == 0 && !g->tri.empty();
+        g->integer_winding = topo.unbalanced.empty() && !g->tri.empty();
+        if (!g->integer_winding) g->boundary = boundary_edges(*g, topo);
         // The pseudo-normal theorem needs a 2-manifold: watertight, until the checks below say otherwise.
         g->closed = topo.closed() && topo.misoriented_edges == 0 && !g->tri.empty();
         // Pseudo-normals: angle-weighted at vertices, the two faces' sum along edges.
@@ -306,7 +295,6 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
         if (g->closed && !shells_agree_with_winding_number(*g, fans, sliver)) g->closed = false;
         grid_check_inside(*g);
         compute_deep_points(*g);
-        if (!g->integer_winding) g->boundary = boundary_edges(*g);
     }
     return g;
 }

@@ -266,6 +266,13 @@ private:
         // (Y is not closed): keep its value w_g for the gradient-bound certificates below.
         double w_g = 0;
         const bool g_inside = Y_.integer_winding ? inside_given_closest(Y_, g, hit) : (w_g = winding_number(Y_, g)) >= 0.5;
+        // Open Y: whether the gradient bound keeps the patch's ball off the 0.5 level set (the
+        // separation and the centre-depth bound below both ask; computed once, when first asked).
+        int ball_outside = -1;
+        const auto g_ball_outside = [&] {
+            if (ball_outside < 0) ball_outside = off_surface_ball_outside(w_g, rho, winding_gradient_bound(Y_, g, rho));
+            return ball_outside == 1;
+        };
         if (d > rho) {
             // The patch does not reach Y's surface: all of it is on g's side.
             if (!g_inside) {
@@ -281,8 +288,7 @@ private:
             return +1;
         }
         nearest = dmin(nearest, d);
-        if (!g_inside && separation_wanted() &&
-            (Y_.integer_winding || off_surface_ball_outside(w_g, rho, winding_gradient_bound(Y_, g, rho)))) {
+        if (!g_inside && separation_wanted() && (Y_.integer_winding || g_ball_outside())) {
             // Exact distance to Y's surface (capped at the goal): a positive one proves the
             // patch disjoint from the surface, hence outside like g (on a Y whose winding
             // number is not an integer, by the gradient bound just checked), and is its
@@ -296,15 +302,17 @@ private:
                 // On an open Y the clearance (separation + eps - delta) must also keep the moved
                 // patch off the winding number's 0.5 level set where it spans a hole, which a
                 // motion can reach without meeting the surface: the bound over the ball the
-                // motion sweeps. Halved a few times when it fails; none: no clearance (contact).
+                // motion sweeps. Halved four times when it fails, then 0 (the margin's motion
+                // alone); none: no clearance (contact).
                 const double margin = tol_.eps - tol_.delta;
-                for (double t = sep; t >= sep / 16; t *= 0.5)
+                for (double t = sep;; t = t > sep / 16 ? 0.5 * t : 0.0) {
                     if (off_surface_ball_outside(w_g, rho + t + margin, winding_gradient_bound(Y_, g, rho + t + margin))) {
                         separation = dmin(separation, t);
                         return 0;
                     }
-                if (!off_surface_ball_outside(w_g, rho + margin, winding_gradient_bound(Y_, g, rho + margin))) contact = true;
-                else separation = 0;
+                    if (t == 0) break;
+                }
+                contact = true;
                 return 0;
             }
         } else if (!Y_.integer_winding && refine_separation(d, rho)) {
@@ -329,8 +337,7 @@ private:
         // (worth its cost only where the bound decides).
         const double clear_below = tol_.eps + tol_.delta;
         const bool centre_bound =
-            !g_inside && (Y_.integer_winding || (d + rho >= clear_below && rho < clear_below &&
-                                                 off_surface_ball_outside(w_g, rho, winding_gradient_bound(Y_, g, rho))));
+            !g_inside && (Y_.integer_winding || (d + rho >= clear_below && rho < clear_below && g_ball_outside()));
         double ub = (centre_bound ? 0.0 : d) + rho;
         if (ub >= tol_.eps + tol_.delta) {
             planar_region(Y_, hit.tri, near_, near_count_, region_);

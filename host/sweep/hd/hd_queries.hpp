@@ -535,7 +535,7 @@ CADMATE_HD double winding_gradient_bound(const GeomView& g, V3 c, double rho) {
         const BoundaryEdge& e = g.boundary[i];
         const V3 ab = e.b - e.a;
         const double len2 = norm2(ab);
-        const double s = len2 > 0 ? dmin(1.0, dmax(0.0, dot(c - e.a, ab) / len2)) : 0.0;
+        const double s = len2 > 0 ? dclamp(dot(c - e.a, ab) / len2, 0.0, 1.0) : 0.0;
         const double r = norm(c - (e.a + s * ab)) - rho;
         if (!(r > 0)) return 1e300;
         sum += e.weight / (r * r);
