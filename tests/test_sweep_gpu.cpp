@@ -118,6 +118,20 @@ TEST(GpuSweep, PoseIntegrationMatchesCpuTwinBitForBit) {
 #endif
 }
 
+// A batch with nothing to sweep (no rollout moved a part: random weights write no parsable
+// action) gives no results and no CUDA error. Found on the device machine on 2026-12-24:
+// `cadmate rollout --score --device cuda` stopped on a zero-block launch.
+TEST(GpuSweep, EmptyBatchesSweepNothing) {
+    SKIP_WITHOUT_GPU();
+    const SweepOptions opt;
+    gpu::GpuSweepStats st;
+    EXPECT_TRUE(gpu::sweep_moves_cuda({}, opt, &st).empty());
+    EXPECT_EQ(st.moves, 0u);
+    EXPECT_EQ(st.poses, 0u);
+    FlatMoves f = flatten_moves({}, opt);
+    EXPECT_TRUE(gpu::integrate_poses_cuda(f, opt.step).empty());
+}
+
 TEST(GpuSweep, MatchesCpuSweepOnRandomSyntheticRollouts) {
     SKIP_WITHOUT_GPU();
 #if defined(CADMATE_HAVE_CUDA)

@@ -285,7 +285,10 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-uint32_t blocks(uint64_t n, uint32_t threads) { return uint32_t((n + threads - 1) / threads); }
+// At least one block: a grid of none is an invalid launch (cudaErrorInvalidValue), and an
+// empty batch is valid input (no rollout moved a part, e.g. a model that wrote no parsable
+// action); every kernel guards its index.
+uint32_t blocks(uint64_t n, uint32_t threads) { return uint32_t(std::max<uint64_t>(1, (n + threads - 1) / threads)); }
 
 // Integration on the device: counts, host prefix sums, poses. Returns the device pose list.
 DeviceBuffer integrate_on_device(FlatMoves& f, double step, DeviceBuffer& d_moves, const DeviceBuffer& d_actions) {
