@@ -3,7 +3,9 @@
 // a part's surface, and how often the gradient-bound certificate (hd::off_surface_ball_outside,
 // whose slack kWindingSlack must exceed that error) vouches for balls there. A measurement for
 // bench/RESULTS.md, not a unit test: points at a random surface point offset along its face
-// normal by +-10^U(-5, -1), one line per mesh.
+// normal by +-10^U(-5, -1), one line per mesh. Also the capped winding number's error
+// (hd::capped_winding_number, the pair test's exact value near the 0.5 level set: it is exact
+// while the hierarchical error stays below 0.5).
 //   winding_number_error [POINTS=6000] MESH...
 #include <algorithm>
 #include <cmath>
@@ -29,7 +31,7 @@ int main(int argc, char** argv) {
         const auto g = build_part_geometry(load_mesh(argv[ai]));
         const hd::GeomView v = view(*g);
         Rng rng(1);
-        double worst = 0;
+        double worst = 0, worst_capped = 0;
         int compared = 0, outside = 0;
         const double radii[3] = {0.0025, 0.01, 0.04};
         int vouched[3] = {0, 0, 0};
@@ -43,6 +45,8 @@ int main(int argc, char** argv) {
             const Vec3 x = p + (rng.uniform() < 0.5 ? -1 : 1) * std::pow(10.0, rng.uniform(-5, -1)) * n.normalized();
             const double w = hd::winding_number(v, to_hd(x)), exact = winding_number_exact(*g, x);
             worst = std::max(worst, std::abs(w - exact));
+            if (!g->boundary.empty())
+                worst_capped = std::max(worst_capped, std::abs(hd::capped_winding_number(v, to_hd(x), w) - exact));
             ++compared;
             if (exact >= 0.5) continue;
             ++outside;
@@ -50,9 +54,10 @@ int main(int argc, char** argv) {
                 vouched[r] += hd::off_surface_ball_outside(w, radii[r], hd::winding_gradient_bound(v, to_hd(x), radii[r]));
         }
         std::printf("%s: %zu triangles, %zu boundary edges | max |hierarchical - exact| %.3e over %d points | "
-                    "%d outside, the certificate vouches at radius 0.0025 %d, 0.01 %d, 0.04 %d (slack %.2f)\n",
-                    argv[ai], g->tri.size(), g->boundary.size(), worst, compared, outside, vouched[0], vouched[1],
-                    vouched[2], hd::kWindingSlack);
+                    "max |capped - exact| %.3e | %d outside, the certificate vouches at radius 0.0025 %d, 0.01 %d, 0.04 %d "
+                    "(slack %.2f)\n",
+                    argv[ai], g->tri.size(), g->boundary.size(), worst, compared, worst_capped, outside, vouched[0],
+                    vouched[1], vouched[2], hd::kWindingSlack);
     }
     return 0;
 }

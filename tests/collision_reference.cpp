@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <map>
 
 namespace cadmate::ref {
 namespace {
@@ -28,11 +29,13 @@ bool boxes_disjoint(const Vec3& lo, const Vec3& hi, const Aabb& b) {
     return (hi.array() < b.lo.array()).any() || (lo.array() > b.hi.array()).any();
 }
 
-// Upper bound of d_X over a ball of radius rho around y (d_X is 1-Lipschitz, and a point
-// outside X at distance u from the surface has an all-outside ball of radius u around it).
+// Upper bound of d_X over a ball of radius rho around y (d_X is at most the distance to the
+// surface, <= u + rho; and on a surface of integer winding number a point outside X at
+// distance u from the surface has an all-outside ball of radius u around it, which a surface
+// with a boundary need not have: its inside region also ends at the 0.5 level set across a hole).
 double depth_bound(const PlacedMesh& X, const Vec3& y, double rho, double best) {
     const double u = surface_distance(X, y);
-    if (u + rho <= best) return u + rho;  // either way; the winding number is not needed
+    if (u + rho <= best || !X.integer_winding) return u + rho;  // the winding number is not needed
     return inside(X, y) ? u + rho : std::max(0.0, rho - u);
 }
 
@@ -146,11 +149,17 @@ PlacedMesh place(const Mesh& mesh, const Pose& pose) {
         m.box.extend(m.v.back());
     }
     m.tri = mesh.triangles;
+    std::map<std::pair<uint32_t, uint32_t>, int> walks;  // directed edge (lo, hi): +1 lo -> hi, -1 back
     for (const auto& t : m.tri) {
         Aabb b;
         for (uint32_t k : t) b.extend(m.v[k]);
         m.tri_box.push_back(b);
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t a = t[k], c = t[(k + 1) % 3];
+            walks[{std::min(a, c), std::max(a, c)}] += a < c ? 1 : -1;
+        }
     }
+    m.integer_winding = std::all_of(walks.begin(), walks.end(), [](const auto& e) { return e.second == 0; });
     return m;
 }
 

@@ -16,8 +16,13 @@
 //   in [D, D + D_err], D_err = the grid cell's half-diagonal.
 // - Samples whose value provably cannot exceed the best found so far are skipped (a cell of
 //   samples around y within radius rho has d_X <= dist(y, dX) + rho if y is inside X, and
-//   <= max(0, rho - dist(y, dX)) if y is outside): the result is exactly the maximum over all
-//   the samples, just faster.
+//   <= max(0, rho - dist(y, dX)) if y is outside, on surfaces of integer winding number): the
+//   result is exactly the maximum over all the samples, just faster.
+// - On a surface with a boundary (a hole) d_X is not Lipschitz across the winding number's
+//   0.5 level set spanning the hole: the brackets then hold except for inside regions of the
+//   other surface narrower than the sample spacing. Samples outside the other part's box are
+//   taken as outside it (true of closed surfaces and of the tests' open ones, whose level
+//   sets lie within their boxes).
 #pragma once
 
 #include <array>
@@ -35,6 +40,9 @@ struct PlacedMesh {
     std::vector<std::array<uint32_t, 3>> tri;
     std::vector<Aabb> tri_box;  // per triangle (skips triangles farther than the nearest so far)
     Aabb box;
+    // Every edge walked as often each way (vertex indices): the winding number is an integer
+    // off the surface. Else the pruning of samples uses only the distance bound.
+    bool integer_winding = true;
 };
 
 PlacedMesh place(const Mesh& mesh, const Pose& pose);

@@ -126,4 +126,21 @@ inline Mesh plate_with_hole(double side, double t, double r, int n) {
     return m;
 }
 
+// Cube of side `side` with a square window `window` x `window` cut out of the middle of its
+// top (z+) face: an open surface (the window's four edges are its boundary), whose winding
+// number's 0.5 level set spans the window (the window's plane itself: a planar boundary).
+inline Mesh cube_with_window(double side, double window) {
+    if (!(window > 0 && window < side)) throw std::invalid_argument("cube_with_window: bad sizes");
+    Mesh m = box(side, side, side);
+    m.triangles.erase(m.triangles.begin() + 2, m.triangles.begin() + 4);  // the z+ face
+    for (int i = 0; i < 4; ++i)  // 8 + i: the window's corners, x = bit 0, y = bit 1
+        detail::add_vertex(m, (i & 1 ? 0.5 : -0.5) * window, (i & 2 ? 0.5 : -0.5) * window, 0.5 * side);
+    // The ring between the face's rim (4 5 7 6) and the window (8 9 11 10), counter-clockwise from above.
+    detail::quad(m, 4, 5, 9, 8);
+    detail::quad(m, 5, 7, 11, 9);
+    detail::quad(m, 7, 6, 10, 11);
+    detail::quad(m, 6, 4, 8, 10);
+    return m;
+}
+
 }  // namespace cadmate::test_meshes

@@ -173,3 +173,24 @@ TEST(CollisionRef, SeparatedPartsMeasureZero) {
     EXPECT_EQ(m.P, 0.0);
     EXPECT_EQ(m.D, 0.0);
 }
+
+// A surface with a boundary: the unit cube with a 1/8 window in its top face has winding
+// number 0.5 on the window's plane across the window, above 0.5 below it, below 0.5 above it;
+// its edges are not all balanced. A cube(0.5) pressed 0.0025 onto the face over the window
+// has its bottom face inside, deepest under the window's centre, at the distance to the
+// window's rim sqrt(0.0625^2 + 0.0025^2) (under the ring the depth is 0.0025), and the ring's
+// points inside the small cube are at most 0.0025 deep: P is that distance. Lifted 0.0025
+// above the face, P is 0.
+TEST(CollisionRef, PressedOntoAWindowInAnOpenSurface) {
+    const Mesh windowed = cube_with_window(1, 0.125);
+    const ref::PlacedMesh placed = ref::place(windowed, kOrigin);
+    EXPECT_FALSE(placed.integer_winding);
+    EXPECT_TRUE(ref::place(cube(1), kOrigin).integer_winding);
+    EXPECT_NEAR(ref::winding_number(placed, Vec3(0.01, -0.02, 0.5)), 0.5, 1e-9);
+    EXPECT_GT(ref::winding_number(placed, Vec3(0, 0, 0.49)), 0.5);
+    EXPECT_LT(ref::winding_number(placed, Vec3(0, 0, 0.51)), 0.5);
+    const ref::Measures pressed = ref::measure(placed, ref::place(cube(0.5), at(0, 0, 0.75 - 0.0025)), {0.004, 0.004});
+    expect_brackets(pressed.P, pressed.P_err, std::hypot(0.0625, 0.0025), "P pressed onto the window");
+    const ref::Measures lifted = ref::measure(placed, ref::place(cube(0.5), at(0, 0, 0.75 + 0.0025)), {0.004, 0.004});
+    EXPECT_EQ(lifted.P, 0.0);
+}

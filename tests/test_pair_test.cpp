@@ -258,17 +258,71 @@ TEST(PairTest, ClearanceIsUsefulForSeparatedParts) {
     }
 }
 
+// Verdicts against the brute-force reference's bracket of max(P, D), counted.
+struct PairTally {
+    int collide = 0, clear = 0, ambiguous = 0, clear_overlapping = 0, disagreements = 0;
+    std::string summary(int pairs) const {
+        std::ostringstream o;
+        o << pairs << " pairs: must collide " << collide << ", must be clear " << clear << " (of which overlapping "
+          << clear_overlapping << "), within the reference's error band " << ambiguous << ", disagreements "
+          << disagreements;
+        return o.str();
+    }
+};
+
+// One pair against the reference: the verdict (the depth a lower bound), and a clearance
+// checked by pushing A that far (minus a hair) along u, towards B.
+void check_against_reference(const Shape& A, const Pose& pa, const Shape& B, const Pose& pb, const Vec3& u,
+                             const std::string& what, PairTally& tally) {
+    const ref::Measures m = ref::measure(ref::place(A.mesh, pa), ref::place(B.mesh, pb), {0.004, 0.004});
+    const PairResult r = engine(A, pa, B, pb);
+    const bool must_collide = m.lo() >= kEps + kDelta, must_clear = m.hi() <= kMargin;
+    tally.collide += must_collide;
+    tally.clear += must_clear;
+    tally.ambiguous += !must_collide && !must_clear;
+    tally.clear_overlapping += must_clear && m.lo() > 0;
+    const bool wrong = (must_collide && !r.collide) || (must_clear && r.collide) ||
+                       (r.collide && r.depth > m.hi() + kHair);  // the depth is a lower bound
+    if (wrong) {
+        ++tally.disagreements;
+        ADD_FAILURE() << what << ": " << describe(A, pa, B, pb) << "\n  reference P " << m.P << " (+" << m.P_err
+                      << ") D " << m.D << " (+" << m.D_err << ")\n  engine collide " << r.collide << " depth "
+                      << r.depth << " clearance " << r.clearance;
+    }
+    if (!r.collide && r.clearance > 0) {
+        Pose pushed = pa;
+        for (int k = 0; k < 3; ++k) pushed[k] += (r.clearance - kHair) * u[k];
+        EXPECT_FALSE(engine(A, pushed, B, pb).collide) << "clearance " << r.clearance << ": pushed "
+                                                       << describe(A, pushed, B, pb);
+        const ref::Measures mp = ref::measure(ref::place(A.mesh, pushed), ref::place(B.mesh, pb), {0.004, 0.004});
+        EXPECT_LT(mp.lo(), kMargin) << "clearance " << r.clearance << " too large: pushed " << describe(A, pushed, B, pb);
+    }
+}
+
+// B (turned by pb's angles) placed with its lowest feature along u at `target`, pushed o
+// along -u: pb's position set.
+void place_lowest_feature(const Shape& B, const Vec3& target, const Vec3& u, double o, Pose& pb) {
+    const ref::PlacedMesh b0 = ref::place(B.mesh, {0, 0, 0, pb[3], pb[4], pb[5]});
+    double lowest = 1e300;
+    for (const Vec3& w : b0.v) lowest = std::min(lowest, w.dot(u));
+    Vec3 feature = Vec3::Zero();
+    int count = 0;
+    for (const Vec3& w : b0.v)
+        if (w.dot(u) < lowest + 1e-6) feature += w, ++count;
+    feature /= count;
+    const Vec3 cb = target - feature - o * u;
+    for (int k = 0; k < 3; ++k) pb[k] = cb[k];
+}
+
 // Random pairs near contact against the reference. A is placed anywhere; u is the outward
 // normal of a random triangle of A (a supporting plane: the shapes are convex); B, turned
 // at random (or like A, for face-on contacts), has its lowest feature along u put on a
 // random point of that triangle, then pushed o along -u, o uniform in [-5 eps, 5 eps] (one
-// pair in four in [0, 0.4 eps]: overlapping but clear).
-// Random pairs of `shapes` placed near contact (a random surface point of A, B's lowest
-// feature along its normal pushed in by up to 5 eps or pulled out), each verdict against the
-// brute-force reference's bracket of max(P, D), and every clearance checked by a push.
+// pair in four in [0, 0.4 eps]: overlapping but clear). Every verdict against the brute-
+// force reference's bracket of max(P, D), and every clearance checked by a push.
 void expect_random_pairs_agree_with_reference(const std::vector<Shape>& shapes, uint64_t seed, int kPairs) {
     Rng rng(seed);
-    int collide = 0, clear = 0, ambiguous = 0, clear_overlapping = 0, disagreements = 0;
+    PairTally tally;
     for (int trial = 0; trial < kPairs; ++trial) {
         const Shape& A = shapes[rng.next() % shapes.size()];
         const Shape& B = shapes[rng.next() % shapes.size()];
@@ -285,54 +339,16 @@ void expect_random_pairs_agree_with_reference(const std::vector<Shape>& shapes, 
         double w0 = rng.uniform(), w1 = rng.uniform();
         if (w0 + w1 > 1) w0 = 1 - w0, w1 = 1 - w1;
         const Vec3 target = v0 + w0 * (v1 - v0) + w1 * (v2 - v0);
-        // B's lowest feature along u, B centred at the origin.
-        const ref::PlacedMesh b0 = ref::place(B.mesh, {0, 0, 0, pb[3], pb[4], pb[5]});
-        double lowest = 1e300;
-        for (const Vec3& w : b0.v) lowest = std::min(lowest, w.dot(u));
-        Vec3 feature = Vec3::Zero();
-        int count = 0;
-        for (const Vec3& w : b0.v)
-            if (w.dot(u) < lowest + 1e-6) feature += w, ++count;
-        feature /= count;
         // One pair in four is pushed in only slightly: overlapping, yet required clear.
         const double o = trial % 4 == 3 ? rng.uniform(0, 0.4 * kEps) : rng.uniform(-5 * kEps, 5 * kEps);
-        const Vec3 cb = target - feature - o * u;
-        for (int k = 0; k < 3; ++k) pb[k] = cb[k];
-
-        const ref::Measures m = ref::measure(a_world, ref::place(B.mesh, pb), {0.004, 0.004});
-        const PairResult r = engine(A, pa, B, pb);
-        const bool must_collide = m.lo() >= kEps + kDelta, must_clear = m.hi() <= kMargin;
-        collide += must_collide;
-        clear += must_clear;
-        ambiguous += !must_collide && !must_clear;
-        clear_overlapping += must_clear && m.lo() > 0;
-        const bool wrong = (must_collide && !r.collide) || (must_clear && r.collide) ||
-                           (r.collide && r.depth > m.hi() + kHair);  // the depth is a lower bound
-        if (wrong) {
-            ++disagreements;
-            ADD_FAILURE() << "pair " << trial << ": " << describe(A, pa, B, pb) << " offset " << o
-                          << "\n  reference P " << m.P << " (+" << m.P_err << ") D " << m.D << " (+" << m.D_err
-                          << ")\n  engine collide " << r.collide << " depth " << r.depth << " clearance "
-                          << r.clearance;
-        }
-        if (!r.collide && r.clearance > 0) {
-            // The clearance promise, checked on the straight push towards B.
-            Pose pushed = pa;
-            for (int k = 0; k < 3; ++k) pushed[k] += (r.clearance - kHair) * u[k];
-            EXPECT_FALSE(engine(A, pushed, B, pb).collide) << "clearance " << r.clearance << ": pushed "
-                                                           << describe(A, pushed, B, pb);
-            const ref::Measures mp = ref::measure(ref::place(A.mesh, pushed), ref::place(B.mesh, pb), {0.004, 0.004});
-            EXPECT_LT(mp.lo(), kMargin) << "clearance " << r.clearance << " too large: pushed "
-                                        << describe(A, pushed, B, pb);
-        }
+        place_lowest_feature(B, target, u, o, pb);
+        check_against_reference(A, pa, B, pb, u, "pair " + std::to_string(trial) + " offset " + std::to_string(o), tally);
     }
-    std::cout << "[ random pairs ] " << kPairs << " pairs: must collide " << collide << ", must be clear " << clear
-              << " (of which overlapping " << clear_overlapping << "), within the reference's error band "
-              << ambiguous << ", disagreements " << disagreements << "\n";
-    EXPECT_GE(collide, kPairs / 5);
-    EXPECT_GE(clear, kPairs / 5);
-    EXPECT_GE(clear_overlapping, kPairs / 20);
-    EXPECT_EQ(disagreements, 0);
+    std::cout << "[ random pairs ] " << tally.summary(kPairs) << "\n";
+    EXPECT_GE(tally.collide, kPairs / 5);
+    EXPECT_GE(tally.clear, kPairs / 5);
+    EXPECT_GE(tally.clear_overlapping, kPairs / 20);
+    EXPECT_EQ(tally.disagreements, 0);
 }
 
 TEST(PairTest, RandomPairsNearContactAgreeWithReference) {
@@ -376,6 +392,59 @@ TEST(PairTest, BoxesWeldedAlongAnEdgeAgreeWithReference) {
     const Shape small = shape("cube(0.4)", cube(0.4));
     expect_verdict(false, welded, kOrigin, small, at(0.6, 0.2, 0));
     expect_verdict(true, welded, kOrigin, small, at(0.6 - 3 * kEps, 0.2, 0));
+}
+
+// A unit cube with a 1/8 x 1/8 window in its top face: an open surface whose inside region
+// (winding number >= 0.5) ends at the window's plane across the window, not at a surface. A
+// part poking through the window, or a larger one pressed onto the face over it, has surface
+// points inside at the depth of their distance to the window's rim (up to 1/16 = 6.25 eps
+// at its centre): the pair test must find them (rules that took a ball's side from its
+// centre missed some) and still clear parts that stay above the window's plane.
+TEST(PairTest, PartsAtAWindowInAnOpenSurfaceAgreeWithReference) {
+    const Shape windowed = shape("cube(1) with a 0.125 window", cube_with_window(1, 0.125));
+    ASSERT_FALSE(windowed.geom->integer_winding);
+    ASSERT_EQ(windowed.geom->boundary.size(), 4u);
+    const Shape big = shape("cube(0.5)", cube(0.5));
+    // Pressed 0.25 eps onto the face over the window: under the window's centre its bottom face
+    // is inside at depth ~1/16 (at most the window's half-diagonal, 0.089). Lifted as much: clear.
+    expect_verdict(true, windowed, kOrigin, big, at(0, 0, 0.75 - 0.25 * kEps), 0.09);
+    expect_verdict(false, windowed, kOrigin, big, at(0, 0, 0.75 + 0.25 * kEps));
+    // A thin stick through the window's middle, 3 eps below its plane and clear of the rim:
+    // its end is inside at depth ~1/16 - 0.015.
+    const Shape stick = shape("box(0.03, 0.03, 0.3)", box(0.03, 0.03, 0.3));
+    expect_verdict(true, windowed, kOrigin, stick, at(0, 0, 0.65 - 3 * kEps), 0.075);
+    expect_verdict(false, windowed, kOrigin, stick, at(0, 0, 0.65 + 0.5 * kEps));
+
+    // Random probes over the window (and the ring around it), turned at random (one in four
+    // square to the face), the lowest feature along the face's normal put on the face's plane
+    // and pushed in by -2 eps .. 8 eps; the whole configuration moved rigidly at random.
+    const std::vector<Shape> probes = {big, stick, shape("cube(0.06)", cube(0.06)),
+                                       shape("cylinder(0.04, 0.2, 12 inscribed)", cylinder(0.04, 0.2, 12, Polygon::Inscribed))};
+    Rng rng(20261224);
+    PairTally tally;
+    const int kPairs = 80;
+    for (int trial = 0; trial < kPairs; ++trial) {
+        const Shape& B = probes[rng.next() % probes.size()];
+        Pose pb{0, 0, 0, 0, 0, 0};
+        if (trial % 4 != 0)
+            for (int k = 3; k < 6; ++k) pb[k] = rng.uniform(-M_PI, M_PI);
+        const Vec3 up(0, 0, 1);
+        const Vec3 target(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), 0.5);
+        place_lowest_feature(B, target, up, rng.uniform(-2 * kEps, 8 * kEps), pb);
+        Pose move;
+        for (int k = 0; k < 3; ++k) move[k] = rng.uniform(-1, 1);
+        for (int k = 3; k < 6; ++k) move[k] = rng.uniform(-M_PI, M_PI);
+        const RigidTransform G = pose_transform(move);
+        const Pose pa = compose(G, kOrigin), pbw = compose(G, pb);
+        const Vec3 u = G.R * up;
+        const std::string what = "probe " + std::to_string(trial);
+        check_against_reference(windowed, pa, B, pbw, u, what, tally);
+        check_against_reference(B, pbw, windowed, pa, -u, what + " (swapped)", tally);
+    }
+    std::cout << "[ window probes ] " << tally.summary(2 * kPairs) << "\n";
+    EXPECT_GE(tally.collide, kPairs / 2);
+    EXPECT_GE(tally.clear, kPairs / 4);
+    EXPECT_EQ(tally.disagreements, 0);
 }
 
 // A fold: a tetrahedron of height 1e-6 over a unit triangle is watertight, but at each base

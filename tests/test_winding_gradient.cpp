@@ -202,7 +202,10 @@ TEST(WindingGradient, BoundsTheChangeAlongSegmentsOffTheSurface) {
 // of a ball near the surface, the bound over the ball, and the slack for the hierarchy's
 // error. Wherever it certifies, every point of the ball that the centre reaches without
 // crossing the surface has an exact winding number below 0.5; near the holes it refuses.
+// Both bounds: the gradient's over the whole ball and its integral along segments from the
+// centre (hd::winding_change_bound, which the pair test uses for balls around a centre).
 TEST(WindingGradient, OutsideCertificateHoldsForExactWindingNumbers) {
+    for (int integrated = 0; integrated < 2; ++integrated)
     for (const Open& s : open_surfaces()) {
         const auto g = build_part_geometry(s.mesh);
         const hd::GeomView v = view(*g);
@@ -218,7 +221,9 @@ TEST(WindingGradient, OutsideCertificateHoldsForExactWindingNumbers) {
             const Vec3 c = p + (rng.uniform() < 0.5 ? -1 : 1) * std::pow(10.0, rng.uniform(-3, -1)) * diag * n;
             const double rho = std::pow(10.0, rng.uniform(-3, -1)) * diag;
             const double w = hd::winding_number(v, to_hd(c));
-            if (!(w < 0.5) || !hd::off_surface_ball_outside(w, rho, hd::winding_gradient_bound(v, to_hd(c), rho))) {
+            const double grad = integrated ? hd::winding_change_bound(v, to_hd(c), rho)
+                                           : hd::winding_gradient_bound(v, to_hd(c), rho);
+            if (!(w < 0.5) || !hd::off_surface_ball_outside(w, rho, grad)) {
                 ++refused;
                 continue;
             }
@@ -234,5 +239,33 @@ TEST(WindingGradient, OutsideCertificateHoldsForExactWindingNumbers) {
         EXPECT_GT(certified, 50) << s.name;
         EXPECT_GT(refused, 50) << s.name;
         EXPECT_GT(checked, 200) << s.name;
+    }
+}
+
+// The capped winding number (the hierarchical value plus the cone that closes the boundary
+// chain, rounded, minus the cone: hd::capped_winding_number) against the every-triangle sum,
+// at points near the open surfaces (offsets 1e-5 .. 1e-1 of the diagonal from a surface point,
+// where the hierarchy's error is largest), near the window of a windowed cube (its 0.5 level
+// set; bench/winding_number_error measures the same on the real open parts).
+TEST(WindingGradient, CappedWindingNumberIsTheExactSum) {
+    std::vector<Open> surfaces = open_surfaces();
+    surfaces.push_back({"cube with a window", cube_with_window(1, 0.125)});
+    for (const Open& s : surfaces) {
+        const auto g = build_part_geometry(s.mesh);
+        ASSERT_FALSE(g->integer_winding) << s.name;
+        const hd::GeomView v = view(*g);
+        Rng rng(11 + std::hash<std::string>{}(s.name));
+        const double diag = g->box.size().norm();
+        double worst = 0;
+        for (int trial = 0; trial < 1500; ++trial) {
+            const auto& t = g->tri[rng.next() % g->tri.size()];
+            double a = rng.uniform(), b = rng.uniform();
+            if (a + b > 1) a = 1 - a, b = 1 - b;
+            const Vec3 p = g->v[t[0]] + a * (g->v[t[1]] - g->v[t[0]]) + b * (g->v[t[2]] - g->v[t[0]]);
+            const Vec3 x = p + std::pow(10.0, rng.uniform(-5, -1)) * diag * random_unit(rng);
+            const double exact = winding_number_exact(*g, x);
+            worst = std::max(worst, std::abs(hd::capped_winding_number(v, to_hd(x)) - exact));
+        }
+        EXPECT_LT(worst, 1e-9) << s.name;
     }
 }

@@ -150,17 +150,76 @@ void grid_check_inside(PartGeometry& g) {
     if (disagree) g.closed = false;
 }
 
-// The boundary chain (mesh_topology's unbalanced edges) as the gradient bound reads it: each
-// edge's ends and its multiplicity times its length over 4 pi (hd::BoundaryEdge).
+// The boundary chain (mesh_topology's unbalanced edges) as the gradient bound and the capped
+// winding number read it: each edge oriented the way it is walked more often, its multiplicity,
+// and that times its length over 4 pi (hd::BoundaryEdge).
 std::vector<hd::BoundaryEdge> boundary_edges(const PartGeometry& g, const MeshTopology& topo) {
     std::vector<hd::BoundaryEdge> out;
     out.reserve(topo.unbalanced.size());
     for (const auto& e : topo.unbalanced) {
-        const Vec3& a = g.v[e.a];
-        const Vec3& b = g.v[e.b];
-        out.push_back({to_hd(a), to_hd(b), std::abs(e.m) * (b - a).norm() / (4.0 * M_PI)});
+        const Vec3& a = g.v[e.m > 0 ? e.a : e.b];
+        const Vec3& b = g.v[e.m > 0 ? e.b : e.a];
+        const double mult = std::abs(e.m);
+        out.push_back({to_hd(a), to_hd(b), mult * (b - a).norm() / (4.0 * M_PI), mult});
     }
     return out;
+}
+
+// The boundary edges reordered along a Morton curve of their midpoints and cut into runs of
+// kClusterEdges (hd::BoundaryCluster): nearby edges share a run, so a run's far field bounds
+// their gradient together (hd::winding_gradient_bound).
+constexpr size_t kClusterEdges = 8;
+std::vector<hd::BoundaryCluster> cluster_boundary(std::vector<hd::BoundaryEdge>& edges) {
+    std::vector<hd::BoundaryCluster> out;
+    if (edges.empty()) return out;
+    Aabb box;
+    for (const auto& e : edges) box.extend(Vec3(0.5 * (e.a.x + e.b.x), 0.5 * (e.a.y + e.b.y), 0.5 * (e.a.z + e.b.z)));
+    const Vec3 size = box.hi - box.lo;
+    const auto morton = [&](const hd::BoundaryEdge& e) {
+        const Vec3 m(0.5 * (e.a.x + e.b.x), 0.5 * (e.a.y + e.b.y), 0.5 * (e.a.z + e.b.z));
+        uint64_t code = 0;
+        uint32_t q[3];
+        for (int k = 0; k < 3; ++k)
+            q[k] = size[k] > 0 ? uint32_t(std::min(1023.0, 1024.0 * (m[k] - box.lo[k]) / size[k])) : 0u;
+        for (int bit = 9; bit >= 0; --bit)
+            for (int k = 0; k < 3; ++k) code = (code << 1) | ((q[k] >> bit) & 1u);
+        return code;
+    };
+    std::vector<std::pair<uint64_t, size_t>> order;
+    for (size_t i = 0; i < edges.size(); ++i) order.push_back({morton(edges[i]), i});
+    std::sort(order.begin(), order.end());
+    std::vector<hd::BoundaryEdge> sorted;
+    for (const auto& o : order) sorted.push_back(edges[o.second]);
+    edges = std::move(sorted);
+    for (size_t first = 0; first < edges.size(); first += kClusterEdges) {
+        const size_t count = std::min(kClusterEdges, edges.size() - first);
+        Vec3 centre = Vec3::Zero(), net = Vec3::Zero();
+        double weight = 0;
+        for (size_t i = first; i < first + count; ++i) {
+            const Vec3 a(edges[i].a.x, edges[i].a.y, edges[i].a.z), b(edges[i].b.x, edges[i].b.y, edges[i].b.z);
+            centre += 0.5 * (a + b);
+            net += edges[i].mult * (b - a);
+            weight += edges[i].weight;
+        }
+        centre /= double(count);
+        double radius = 0;
+        for (size_t i = first; i < first + count; ++i) {
+            radius = std::max(radius, (Vec3(edges[i].a.x, edges[i].a.y, edges[i].a.z) - centre).norm());
+            radius = std::max(radius, (Vec3(edges[i].b.x, edges[i].b.y, edges[i].b.z) - centre).norm());
+        }
+        // (A hair more radius for the float rounding of the ends: the bound must hold.)
+        out.push_back({to_hd(centre), radius * (1 + 1e-12) + 1e-12, net.norm() / (4.0 * M_PI), weight, uint32_t(first),
+                       uint32_t(count)});
+    }
+    return out;
+}
+
+// The cone's apex: the mean of the boundary edges' ends (any point closes the chain; one near
+// it keeps the cone's triangles small).
+Vec3 cap_apex(const std::vector<hd::BoundaryEdge>& boundary) {
+    Vec3 sum = Vec3::Zero();
+    for (const auto& e : boundary) sum += Vec3(e.a.x + e.b.x, e.a.y + e.b.y, e.a.z + e.b.z);
+    return boundary.empty() ? sum : Vec3(sum / (2.0 * boundary.size()));
 }
 
 }  // namespace
@@ -187,6 +246,10 @@ hd::GeomView view(const PartGeometry& g) {
     v.deep = reinterpret_cast<const hd::Deep*>(g.deep.data());
     v.boundary = g.boundary.data();
     v.num_boundary = uint32_t(g.boundary.size());
+    v.boundary_weight = g.boundary_weight;
+    v.clusters = g.boundary_clusters.empty() ? nullptr : g.boundary_clusters.data();
+    v.num_clusters = uint32_t(g.boundary_clusters.size());
+    v.cap_apex = to_hd(g.cap_apex);
     v.num_tri = uint32_t(g.tri.size());
     v.num_nodes = uint32_t(g.tri.empty() ? 0 : g.bvh.nodes.size());
     v.num_deep = uint32_t(g.deep.size());
@@ -223,6 +286,9 @@ std::shared_ptr<const PartGeometry> build_part_geometry(const Mesh& mesh) {
         const MeshTopology topo = mesh_topology(mesh);
         g->integer_winding = topo.unbalanced.empty() && !g->tri.empty();
         if (!g->integer_winding) g->boundary = boundary_edges(*g, topo);
+        g->boundary_clusters = cluster_boundary(g->boundary);
+        for (const hd::BoundaryEdge& e : g->boundary) g->boundary_weight += e.weight;
+        g->cap_apex = cap_apex(g->boundary);
         // The pseudo-normal theorem needs a 2-manifold: watertight, until the checks below say otherwise.
         g->closed = topo.closed() && topo.misoriented_edges == 0 && !g->tri.empty();
         // Pseudo-normals: angle-weighted at vertices, the two faces' sum along edges.

@@ -47,6 +47,9 @@ struct PartGeometry {
     std::vector<hd::NodeSlab> slabs;     // parallel to bvh.nodes (touched-triangle pruning)
     std::vector<DeepPoint> deep;         // deepest first
     std::vector<hd::BoundaryEdge> boundary;  // the unbalanced edges (none when integer_winding)
+    double boundary_weight = 0;              // the sum of their weights (a quick gradient bound)
+    std::vector<hd::BoundaryCluster> boundary_clusters;  // runs of nearby edges, for the far field
+    Vec3 cap_apex = Vec3::Zero();            // apex of the cone closing them (hd::exact_winding)
     Aabb box;                            // local bounding box
     double radius = 0;                   // max |v| (the local origin is the bbox centre)
 };

@@ -225,7 +225,7 @@ __global__ void gather_hits_kernel(const unsigned long long* first_hit, uint32_t
 struct DeviceGeometry {
     std::weak_ptr<const PartGeometry> source;  // the host geometry it was made from
     DeviceBuffer v, tri, normal, vertex_normal, edge_normal, vertex_reliable, edge_reliable, nodes, prims, moments, slabs, deep,
-        boundary;
+        boundary, clusters;
     hd::GeomView view;  // device pointers
     size_t bytes = 0;
 };
@@ -254,6 +254,7 @@ std::shared_ptr<const DeviceGeometry> upload_geometry(const std::shared_ptr<cons
     d->slabs = upload_vector(g->slabs, b);
     d->deep = upload_vector(g->deep, b);
     d->boundary = upload_vector(g->boundary, b);
+    d->clusters = upload_vector(g->boundary_clusters, b);
     d->view.v = d->v.as<const hd::V3>();
     d->view.tri = d->tri.as<const hd::Tri3>();
     d->view.normal = d->normal.as<const hd::V3>();
@@ -267,6 +268,7 @@ std::shared_ptr<const DeviceGeometry> upload_geometry(const std::shared_ptr<cons
     d->view.slabs = g->slabs.size() == g->bvh.nodes.size() ? d->slabs.as<const hd::NodeSlab>() : nullptr;
     d->view.deep = d->deep.as<const hd::Deep>();
     d->view.boundary = g->boundary.empty() ? nullptr : d->boundary.as<const hd::BoundaryEdge>();
+    d->view.clusters = g->boundary_clusters.empty() ? nullptr : d->clusters.as<const hd::BoundaryCluster>();
     d->bytes = b;
     return d;
 }

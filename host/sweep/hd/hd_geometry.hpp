@@ -40,12 +40,25 @@ struct NodeSlab {
     double lo, hi;
 };
 
-// An edge of a surface whose winding number is not an integer, walked `m` more times one way
-// than the other (its multiplicity in the surface's boundary chain): weight = |m| * length / (4 pi).
+// An edge of a surface whose winding number is not an integer, walked `mult` more times a -> b
+// than b -> a (its multiplicity in the surface's boundary chain): weight = mult * length / (4 pi).
 // Off the surface the winding number's gradient is the Biot-Savart field of these edges alone.
 struct BoundaryEdge {
     V3 a, b;
     double weight;
+    double mult;
+};
+
+// A run of consecutive boundary edges (near each other: sorted along a space-filling curve)
+// and what the gradient bound needs of them from afar: the ball (centre, radius) holding them,
+// |sum of mult (b - a)| / (4 pi) (their net current: near 0 for a crack's two rims, walked
+// opposite ways) and the sum of their weights.
+struct BoundaryCluster {
+    V3 centre;
+    double radius;
+    double net;
+    double weight;
+    uint32_t first, count;
 };
 
 struct Deep {
@@ -67,7 +80,10 @@ struct GeomView {
     const NodeSlab* slabs = nullptr;    // parallel to nodes (nullptr: none)
     const Deep* deep = nullptr;
     const BoundaryEdge* boundary = nullptr;  // empty when integer_winding
-    uint32_t num_tri = 0, num_nodes = 0, num_deep = 0, num_boundary = 0;
+    const BoundaryCluster* clusters = nullptr;  // runs of `boundary` (nullptr: none)
+    uint32_t num_tri = 0, num_nodes = 0, num_deep = 0, num_boundary = 0, num_clusters = 0;
+    double boundary_weight = 0;  // sum of the boundary edges' weights
+    V3 cap_apex{0, 0, 0};        // apex of the cone that closes the boundary chain (hd::exact_winding)
     V3 box_lo{0, 0, 0}, box_hi{0, 0, 0};  // local bounding box
     bool integer_winding = false;
     bool closed = false;

@@ -183,22 +183,18 @@ private:
         const double reach = rho + tol_.eps + tol_.delta;
         const Hit hit = closest(c, reach);
         if (hit.tri != UINT32_MAX) *tri = hit.tri;
-        if (hit.dist > reach) {
-            // The ball is farther than eps + delta from Y's surface: wholly inside or outside.
-            if (inside_given_closest(Y_, c, hit)) {
-                depth = hit.dist - rho;
-                return +1;
-            }
-            separation = dmin(separation, hit.dist - rho);
-            return -1;
-        }
         const double d = hit.dist;
         if (d > rho) {
-            if (!inside_given_closest(Y_, c, hit)) {
-                separation = dmin(separation, d - rho);
+            // The ball does not reach Y's surface: wholly inside or outside (on an open Y only
+            // where the gradient bound keeps it off the 0.5 level set; else the children decide).
+            const Winding w = Y_.integer_winding ? Winding{inside_given_closest(Y_, c, hit) ? 1.0 : 0.0}
+                                                 : Winding{winding_number(Y_, c)};
+            const int side = off_surface_ball_side(Y_, w, c, rho, d);
+            if (side < 0) {
+                record_separation(c, rho, d - rho, w);
                 return -1;
             }
-            if (d - rho > tol_.eps) {
+            if (side > 0 && d - rho > tol_.eps) {
                 depth = d - rho;
                 return +1;
             }
@@ -253,39 +249,41 @@ private:
         const double rho = sqrt(dmax3(norm2(a - g), norm2(b - g), norm2(c - g)));
         const double reach = rho + tol_.eps + tol_.delta;
         const Hit hit = closest(g, reach);
-        if (hit.dist > reach) {
-            if (inside_given_closest(Y_, g, hit)) {
-                depth = hit.dist;  // g is on X's surface: its depth is exact
-                return +1;
-            }
-            separation = dmin(separation, hit.dist - rho);
-            return 0;
-        }
         const double d = hit.dist;
         // On a Y whose winding number is not an integer, inside-ness is the winding number's
         // (Y is not closed): keep its value w_g for the gradient-bound certificates below.
-        double w_g = 0;
-        const bool g_inside = Y_.integer_winding ? inside_given_closest(Y_, g, hit) : (w_g = winding_number(Y_, g)) >= 0.5;
-        // Open Y: whether the gradient bound keeps the patch's ball off the 0.5 level set (the
-        // separation and the centre-depth bound below both ask; computed once, when first asked).
-        int ball_outside = -1;
-        const auto g_ball_outside = [&] {
-            if (ball_outside < 0) ball_outside = off_surface_ball_outside(w_g, rho, winding_gradient_bound(Y_, g, rho));
-            return ball_outside == 1;
-        };
-        if (d > rho) {
-            // The patch does not reach Y's surface: all of it is on g's side.
-            if (!g_inside) {
-                separation = dmin(separation, d - rho);
-                return 0;
-            }
-            if (d > tol_.eps) {
-                depth = d;
-                return +1;
-            }
-        } else if (d > tol_.eps && g_inside) {
+        // Where g's side alone decides (a depth above eps) and the hierarchical value is
+        // within its error of 0.5, the exact one; elsewhere every certificate that reads g's
+        // side also asks the bound with w_g's error, so the hierarchical value serves.
+        Winding w_g;
+        bool g_inside;
+        if (Y_.integer_winding) {
+            g_inside = inside_given_closest(Y_, g, hit);
+        } else {
+            w_g = Winding{winding_number(Y_, g)};
+            if (d > tol_.eps && fabs(w_g.w - 0.5) < w_g.err) w_g = exact_winding(Y_, g, w_g.w);
+            g_inside = w_g.inside();
+        }
+        // g is on X's surface: its depth is exact.
+        if (g_inside && d > tol_.eps) {
             depth = d;
             return +1;
+        }
+        // Open Y: whether the gradient bound keeps the patch's ball off the 0.5 level set (the
+        // side, the separation and the centre-depth bound below ask; computed once, when first
+        // asked, and again once w_g is made exact).
+        int ball_outside = -1;
+        const auto g_ball_outside = [&] {
+            if (ball_outside < 0)
+                ball_outside = d > rho ? off_surface_ball_side(Y_, w_g, g, rho, d) < 0
+                                       : off_surface_ball_outside(w_g, rho, winding_change_bound(Y_, g, rho));
+            return ball_outside == 1;
+        };
+        // The patch does not reach Y's surface: all of it is on g's side (on an open Y, where
+        // the gradient bound keeps it off the level set; else the bounds below, then a split).
+        if (d > rho && !g_inside && (Y_.integer_winding || g_ball_outside())) {
+            record_separation(g, rho, d - rho, w_g);
+            return 0;
         }
         nearest = dmin(nearest, d);
         if (!g_inside && separation_wanted() && (Y_.integer_winding || g_ball_outside())) {
@@ -295,24 +293,7 @@ private:
             // separation.
             const double sep = surface_distance_to_triangle(Y_, a, b, c, separation_goal(), kSeparationTau);
             if (sep > 0) {
-                if (Y_.integer_winding) {
-                    separation = dmin(separation, sep);
-                    return 0;
-                }
-                // On an open Y the clearance (separation + eps - delta) must also keep the moved
-                // patch off the winding number's 0.5 level set where it spans a hole, which a
-                // motion can reach without meeting the surface: the bound over the ball the
-                // motion sweeps. Halved four times when it fails, then 0 (the margin's motion
-                // alone); none: no clearance (contact).
-                const double margin = tol_.eps - tol_.delta;
-                for (double t = sep;; t = t > sep / 16 ? 0.5 * t : 0.0) {
-                    if (off_surface_ball_outside(w_g, rho + t + margin, winding_gradient_bound(Y_, g, rho + t + margin))) {
-                        separation = dmin(separation, t);
-                        return 0;
-                    }
-                    if (t == 0) break;
-                }
-                contact = true;
+                record_separation(g, rho, sep, w_g);
                 return 0;
             }
         } else if (!Y_.integer_winding && refine_separation(d, rho)) {
@@ -349,13 +330,55 @@ private:
             contact = true;
             return 0;
         }
+        if (!Y_.integer_winding && d > rho && !g_inside && !w_g.exact()) {
+            // Open Y, a patch off the surface whose side the hierarchical winding number left
+            // open: ask the exact one before splitting.
+            w_g = exact_winding(Y_, g, w_g.w);
+            g_inside = w_g.inside();
+            ball_outside = -1;
+            if (g_inside && d > tol_.eps) {
+                depth = d;
+                return +1;
+            }
+            if (!g_inside && g_ball_outside()) {
+                record_separation(g, rho, d - rho, w_g);
+                return 0;
+            }
+        }
         if (rho < tol_.delta || level > 40) {
-            // Not reached for rho < delta (then d + rho >= eps + delta forces d > rho and a
-            // verdict above); kept as a guard against pathological recursion.
+            // On a Y of integer winding number not reached for rho < delta (then
+            // d + rho >= eps + delta forces d > rho and a verdict above); kept as a guard
+            // against pathological recursion. On an open Y the floor of the 0.5 level set's
+            // resolution: a patch this small whose centre is outside (by the exact winding
+            // number) and whose ball the gradient bound cannot keep off the level set is clear
+            // (what it can miss is an inside sliver of X's surface narrower than delta).
             contact = true;
             return 0;
         }
         return -1;
+    }
+
+    // Records s, the separation from Y's surface of a ball (c, rho) proven outside Y (w: the
+    // winding number at c). On an open Y the clearance (s + eps - delta) must also keep the
+    // moved ball off the winding number's 0.5 level set where it spans a hole, which a motion
+    // can reach without meeting the surface: the gradient bound over the ball the motion
+    // sweeps. Halved four times when it fails, then 0 (the margin's motion alone); none: no
+    // clearance (contact). Once in contact the separation is not used.
+    CADMATE_HD void record_separation(V3 c, double rho, double s, Winding w) {
+        if (Y_.integer_winding) {
+            separation = dmin(separation, s);
+            return;
+        }
+        if (contact) return;
+        const double margin = tol_.eps - tol_.delta;
+        for (double t = s;; t = t > s / 16 ? 0.5 * t : 0.0) {
+            if (off_surface_ball_outside(w, rho + t + margin, winding_change_bound(Y_, c, rho + t + margin))) {
+                separation = dmin(separation, t);
+                return;
+            }
+            if (t == 0) break;
+        }
+        contact = true;
     }
 
     // Touch list of one triangle appended to touching_; false when the cap is exceeded.
@@ -379,7 +402,7 @@ private:
     // |v| < eps + delta: on an integer Y the depth is 1-Lipschitz; elsewhere p is outside too
     // unless the segment from p to p + v crosses the surface (then dist(p, dY) <= |v|), when
     // the bound holds over the moved patch's ball grown by |v|. Either way the patch is clear.
-    CADMATE_HD bool outside_certificate(V3 a, V3 b, V3 c, V3 g, double rho, bool g_inside, double w_g) {
+    CADMATE_HD bool outside_certificate(V3 a, V3 b, V3 c, V3 g, double rho, bool g_inside, Winding w_g) {
         // One gradient bound for both balls: (g + v, rho + |v|) lies in (g, rho + 2 |v|). Computed
         // first, since a ball that reaches Y's boundary (or changes too fast) makes listing
         // the touched triangles pointless.
@@ -461,7 +484,7 @@ private:
                 bool front = true;
                 for (uint32_t i = 0; i < near_count_ && front; ++i)
                     for (int k = 0; k < 3 && front; ++k) front = dot(vert(Y_, near_[i], k) - g, n) >= -kTiny;
-                if (front && !inside(Y_, g - 1e-5 * n)) return true;
+                if (front && witness_outside(g - 1e-5 * n, pts, npts)) return true;
             }
         }
         uint32_t facing_count = 0;
@@ -516,7 +539,18 @@ private:
             const uint32_t f = facing_[j];
             if (dot(y - vert(Y_, f, 0), Y_.normal[f]) <= 0) return false;
         }
-        return !inside(Y_, y);
+        return witness_outside(y, pts, npts);
+    }
+
+    // The free-space certificate's last step: y, in the convex region C that holds the patch
+    // and no surface of Y, is outside, so all of C is. On an open Y, C's points are joined to y
+    // by segments that meet no surface, so the gradient bound over the ball around y that
+    // holds the patch must keep them off the 0.5 level set too.
+    CADMATE_HD bool witness_outside(V3 y, const V3* pts, int npts) const {
+        if (Y_.integer_winding) return !inside(Y_, y);
+        double r = 0;
+        for (int k = 0; k < npts; ++k) r = dmax(r, norm(pts[k] - y));
+        return off_surface_ball_outside(Winding{winding_number(Y_, y)}, r, winding_change_bound(Y_, y, r));
     }
 
     uint32_t near_[kNearCap], facing_[kNearCap], touching_[kMaxTouching];
@@ -563,7 +597,7 @@ CADMATE_HD bool probe_deep(const GeomView& X, const GeomView& Y, const M3& R, V3
                          y.y > Y.box_hi.y || y.z > Y.box_hi.z))
             continue;
         // On a closed Y one closest-point query serves both inside-ness and the depth.
-        if (!Y.closed && !(winding_number(Y, y) >= 0.5)) continue;
+        if (!Y.closed && !resolved_winding(Y, y).inside()) continue;
         const Hit hit = closest_point(Y, y);
         if (Y.closed && !inside_given_closest(Y, y, hit)) continue;
         *contained = true;

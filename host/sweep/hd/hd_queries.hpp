@@ -529,16 +529,77 @@ CADMATE_HD double winding_number(const GeomView& g, V3 x, double beta = 2.0) {
 // the ball (c, rho) is at least dist(c, edge) - rho from an edge, so this returns an upper
 // bound of |grad w| over the ball: 0 on a surface of integer winding number, 1e300 when the
 // ball reaches a boundary edge.
+// A cluster of edges (centre q, radius r) seen from R = |c - q| - rho > 2 r takes its far
+// field instead: with f(l) = (x - l) / |x - l|^3, whose derivative in l has norm 2 / |x - l|^3,
+// f(l) = f(q) + (f(l) - f(q)), |f(l) - f(q)| <= 2 r / (R - r)^3, so the cluster's field is at most
+// (|J| / R^2 + 2 S r / (R - r)^3) / (4 pi), J = sum of m (b - a), S = sum of |m| len. Where the
+// edges come in opposite pairs (a crack's two rims) J is near 0 and the bound falls as 1/R^3,
+// not 1/R^2: the magnitudes' sum alone ignores that the two rims' fields cancel.
+CADMATE_HD double boundary_edge_bound(const BoundaryEdge& e, V3 c, double rho) {
+    const V3 ab = e.b - e.a;
+    const double len2 = norm2(ab);
+    const double s = len2 > 0 ? dclamp(dot(c - e.a, ab) / len2, 0.0, 1.0) : 0.0;
+    const double r = norm(c - (e.a + s * ab)) - rho;
+    if (!(r > 0)) return 1e300;
+    return e.weight / (r * r);
+}
 CADMATE_HD double winding_gradient_bound(const GeomView& g, V3 c, double rho) {
     double sum = 0;
-    for (uint32_t i = 0; i < g.num_boundary; ++i) {
-        const BoundaryEdge& e = g.boundary[i];
-        const V3 ab = e.b - e.a;
-        const double len2 = norm2(ab);
-        const double s = len2 > 0 ? dclamp(dot(c - e.a, ab) / len2, 0.0, 1.0) : 0.0;
-        const double r = norm(c - (e.a + s * ab)) - rho;
-        if (!(r > 0)) return 1e300;
-        sum += e.weight / (r * r);
+    if (!g.clusters) {
+        for (uint32_t i = 0; i < g.num_boundary; ++i) sum += boundary_edge_bound(g.boundary[i], c, rho);
+        return sum;
+    }
+    for (uint32_t k = 0; k < g.num_clusters; ++k) {
+        const BoundaryCluster& cl = g.clusters[k];
+        const double R = norm(c - cl.centre) - rho;
+        if (R > 2 * cl.radius) {
+            const double far = R - cl.radius;
+            sum += cl.net / (R * R) + 2 * cl.weight * cl.radius / (far * far * far);
+            continue;
+        }
+        for (uint32_t i = cl.first; i < cl.first + cl.count; ++i) {
+            const double t = boundary_edge_bound(g.boundary[i], c, rho);
+            if (t >= 1e300) return 1e300;
+            sum += t;
+        }
+    }
+    return sum;
+}
+
+// The same bound integrated along the segments from c: every point of the ball (c, rho) that a
+// straight segment from c reaches without crossing the surface has a winding number within
+// rho * winding_change_bound(g, c, rho) of w(c). Along the segment the gradient at distance t
+// from c is at most the bound over the ball of radius t, and integral_0^rho dt / (r - t)^2 =
+// rho / (r (r - rho)) against rho / (r - rho)^2 for the bound over the whole ball: tighter by
+// (r - rho) / r. (For balls reached from elsewhere, winding_gradient_bound.)
+CADMATE_HD double boundary_edge_change(const BoundaryEdge& e, V3 c, double rho) {
+    const V3 ab = e.b - e.a;
+    const double len2 = norm2(ab);
+    const double s = len2 > 0 ? dclamp(dot(c - e.a, ab) / len2, 0.0, 1.0) : 0.0;
+    const double r = norm(c - (e.a + s * ab));
+    if (!(r - rho > 0)) return 1e300;
+    return e.weight / (r * (r - rho));
+}
+CADMATE_HD double winding_change_bound(const GeomView& g, V3 c, double rho) {
+    double sum = 0;
+    for (uint32_t k = 0; k < (g.clusters ? g.num_clusters : 1u); ++k) {
+        const uint32_t first = g.clusters ? g.clusters[k].first : 0;
+        const uint32_t count = g.clusters ? g.clusters[k].count : g.num_boundary;
+        if (g.clusters) {
+            const BoundaryCluster& cl = g.clusters[k];
+            const double R0 = norm(c - cl.centre);
+            if (R0 - rho > 2 * cl.radius && rho > 0) {
+                // The far field above integrated over t in [0, rho], per unit of rho.
+                const double a = R0 - cl.radius, b = R0 - rho - cl.radius;
+                sum += (cl.net * (1 / (R0 - rho) - 1 / R0) + cl.weight * cl.radius * (1 / (b * b) - 1 / (a * a))) / rho;
+                continue;
+            }
+        }
+        for (uint32_t i = first; i < first + count; ++i) {
+            const double t = boundary_edge_change(g.boundary[i], c, rho);
+            if (t >= 1e300) return 1e300;
+            sum += t;
+        }
     }
     return sum;
 }
@@ -547,13 +608,103 @@ CADMATE_HD double winding_gradient_bound(const GeomView& g, V3 c, double rho) {
 // bound is used: its largest error on 24,000 points near the four open real parts' surfaces
 // (offsets 1e-5 to 1e-1 along the normal; bench/winding_number_error) was 0.080.
 constexpr double kWindingSlack = 0.15;
+// The exact winding number's rounding error (double sums of float vertices' solid angles).
+constexpr double kExactWindingSlack = 1e-9;
+
+// The exact generalised winding number at x: every triangle's solid angle, no dipoles. O(n):
+// only for the points of a surface with a boundary whose hierarchical value is too near 0.5
+// to give their side.
+CADMATE_HD double exact_winding_number(const GeomView& g, V3 x) {
+    AngleSum half_angles;
+    for (uint32_t t = 0; t < g.num_tri; ++t) {
+        double num, den;
+        solid_angle_terms(vert(g, t, 0) - x, vert(g, t, 1) - x, vert(g, t, 2) - x, &num, &den);
+        half_angles.add(den, num);
+    }
+    return 2.0 * half_angles.value() / (4.0 * kPi);
+}
+
+// A winding number and the error it may carry.
+struct Winding {
+    double w = 0;
+    double err = kWindingSlack;
+    CADMATE_HD bool inside() const { return w >= 0.5; }
+    CADMATE_HD bool exact() const { return err < kWindingSlack; }
+};
+
+// The exact winding number at x in O(log n + boundary) instead of O(n): the cone from
+// g.cap_apex over the boundary chain (a triangle (apex, b, a), mult times, for each boundary
+// edge a -> b) closes the surface into a 2-cycle, whose winding number w + w_cap is an integer
+// off both surfaces; the hierarchical w's error (at most 0.080 on 24,000 points near the open
+// real parts, bench/winding_number_error) is far below the 0.5 that rounding tolerates, so
+// round(w_hierarchical + w_cap) - w_cap is w (tests/test_winding_gradient.cpp checks it
+// against the every-triangle sum). The cap's own solid angles are exact. w: the hierarchical
+// winding number at x, when already known.
+CADMATE_HD double capped_winding_number(const GeomView& g, V3 x, double w) {
+    AngleSum cap;
+    for (uint32_t i = 0; i < g.num_boundary; ++i) {
+        const BoundaryEdge& e = g.boundary[i];
+        double num, den;
+        solid_angle_terms(g.cap_apex - x, e.b - x, e.a - x, &num, &den);
+        for (double k = 0; k < e.mult; k += 1) cap.add(den, num);
+    }
+    const double w_cap = 2.0 * cap.value() / (4.0 * kPi);
+    return round(w + w_cap) - w_cap;
+}
+CADMATE_HD double capped_winding_number(const GeomView& g, V3 x) { return capped_winding_number(g, x, winding_number(g, x)); }
+// The exact value as a Winding (w_hierarchical: the hierarchical one at x, when known).
+CADMATE_HD Winding exact_winding(const GeomView& g, V3 x, double w_hierarchical) {
+    return {g.num_boundary ? capped_winding_number(g, x, w_hierarchical) : exact_winding_number(g, x), kExactWindingSlack};
+}
+CADMATE_HD Winding exact_winding(const GeomView& g, V3 x) {
+    return g.num_boundary ? exact_winding(g, x, winding_number(g, x)) : Winding{exact_winding_number(g, x), kExactWindingSlack};
+}
+
+// The winding number at x that inside-ness (>= 0.5) is read from: the hierarchical one, or
+// the exact one where g's is not an integer off the surface and the hierarchical value lies
+// within its error of 0.5 (near the 0.5 level set spanning a hole, whose side must not hang on
+// the approximation). On a surface of integer winding number the value off the surface is 0,
+// 1, ... and the hierarchical one always suffices.
+CADMATE_HD Winding resolved_winding(const GeomView& g, V3 x) {
+    const double w = winding_number(g, x);
+    if (g.integer_winding || fabs(w - 0.5) >= kWindingSlack) return {w, kWindingSlack};
+    return exact_winding(g, x, w);
+}
 
 // Every point of the ball (c, rho) that a path in the ball joins to c without crossing g's
-// surface has a winding number below 0.5 (is outside g), given w, the (hierarchical) winding
-// number at c, below 0.5 - kWindingSlack by more than the ball's gradient bound allows to change.
+// surface has a winding number below 0.5 (is outside g), given w, the winding number at c,
+// below 0.5 - its error by more than the ball's gradient bound allows to change.
 // grad: winding_gradient_bound over a ball holding (c, rho).
+CADMATE_HD bool off_surface_ball_outside(Winding w, double rho, double grad) {
+    return w.w + rho * grad < 0.5 - w.err;
+}
 CADMATE_HD bool off_surface_ball_outside(double w, double rho, double grad) {
-    return w + rho * grad < 0.5 - kWindingSlack;
+    return off_surface_ball_outside(Winding{w, kWindingSlack}, rho, grad);
+}
+// The same for inside: every such point has a winding number >= 0.5.
+CADMATE_HD bool off_surface_ball_inside(Winding w, double rho, double grad) {
+    return w.w - rho * grad >= 0.5 + w.err;
+}
+
+// Which side of g the ball (c, rho) lies on, where it does not reach g's surface (d, the
+// distance from c to the surface, > rho), so every point of it is joined to c by the ball's
+// radius: -1 outside, +1 inside, 0 not proven (the gradient bound lets the winding number
+// cross 0.5 in the ball). On a surface of integer winding number the side is c's (`w`
+// is not read). The boundary edges lie on the surface, so every one is at least d from c:
+// the total weight over (d - rho)^2 bounds the gradient at once; the sum over the edges only
+// when that does not decide (the verdict is the sum's either way).
+CADMATE_HD int off_surface_ball_side(const GeomView& g, Winding w, V3 c, double rho, double d) {
+    if (g.integer_winding) return w.inside() ? 1 : -1;
+    const double r = d - rho;
+    if (!(r > 0)) return 0;
+    const double quick = g.boundary_weight / (r * r);
+    if (off_surface_ball_outside(w, rho, quick)) return -1;
+    if (off_surface_ball_inside(w, rho, quick)) return 1;
+    if (fabs(w.w - 0.5) <= w.err) return 0;  // the sum is no help at the level set
+    const double grad = winding_change_bound(g, c, rho);
+    if (off_surface_ball_outside(w, rho, grad)) return -1;
+    if (off_surface_ball_inside(w, rho, grad)) return 1;
+    return 0;
 }
 
 // Inside-ness of SPEC 5 (winding number >= 0.5) with the closest point already known
@@ -589,18 +740,18 @@ CADMATE_HD bool inside_given_closest(const GeomView& g, V3 x, const Hit& hit) {
             n = g.edge_normal[3 * size_t(hit.tri) + size_t(feature - 4)];
             reliable = g.edge_reliable[3 * size_t(hit.tri) + size_t(feature - 4)];
         }
-        if (!reliable) return winding_number(g, x) >= 0.5;
+        if (!reliable) return resolved_winding(g, x).inside();
         const V3 dir = x - hit.point;
         const double cosine = dot(dir, n) / (norm(dir) * dmax(norm(n), 1e-300));
         // Trust the sign only when it is clear; grazing cases go to the winding number.
         if (fabs(cosine) > 1e-3) return cosine < 0;
     }
-    return winding_number(g, x) >= 0.5;
+    return resolved_winding(g, x).inside();
 }
 
 CADMATE_HD bool inside(const GeomView& g, V3 x) {
     if (g.closed) return inside_given_closest(g, x, closest_point(g, x));
-    return winding_number(g, x) >= 0.5;
+    return resolved_winding(g, x).inside();
 }
 
 // Inside-ness of a patch moved by v (its points pts[0..np) before the move) that is
