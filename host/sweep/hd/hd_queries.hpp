@@ -535,11 +535,14 @@ CADMATE_HD double winding_number(const GeomView& g, V3 x, double beta = 2.0) {
 // (|J| / R^2 + 2 S r / (R - r)^3) / (4 pi), J = sum of m (b - a), S = sum of |m| len. Where the
 // edges come in opposite pairs (a crack's two rims) J is near 0 and the bound falls as 1/R^3,
 // not 1/R^2: the magnitudes' sum alone ignores that the two rims' fields cancel.
-CADMATE_HD double boundary_edge_bound(const BoundaryEdge& e, V3 c, double rho) {
+CADMATE_HD double distance_to_edge(const BoundaryEdge& e, V3 c) {
     const V3 ab = e.b - e.a;
     const double len2 = norm2(ab);
     const double s = len2 > 0 ? dclamp(dot(c - e.a, ab) / len2, 0.0, 1.0) : 0.0;
-    const double r = norm(c - (e.a + s * ab)) - rho;
+    return norm(c - (e.a + s * ab));
+}
+CADMATE_HD double boundary_edge_bound(const BoundaryEdge& e, V3 c, double rho) {
+    const double r = distance_to_edge(e, c) - rho;
     if (!(r > 0)) return 1e300;
     return e.weight / (r * r);
 }
@@ -573,10 +576,7 @@ CADMATE_HD double winding_gradient_bound(const GeomView& g, V3 c, double rho) {
 // rho / (r (r - rho)) against rho / (r - rho)^2 for the bound over the whole ball: tighter by
 // (r - rho) / r. (For balls reached from elsewhere, winding_gradient_bound.)
 CADMATE_HD double boundary_edge_change(const BoundaryEdge& e, V3 c, double rho) {
-    const V3 ab = e.b - e.a;
-    const double len2 = norm2(ab);
-    const double s = len2 > 0 ? dclamp(dot(c - e.a, ab) / len2, 0.0, 1.0) : 0.0;
-    const double r = norm(c - (e.a + s * ab));
+    const double r = distance_to_edge(e, c);
     if (!(r - rho > 0)) return 1e300;
     return e.weight / (r * (r - rho));
 }
