@@ -656,9 +656,6 @@ CADMATE_HD double capped_winding_number(const GeomView& g, V3 x) { return capped
 CADMATE_HD Winding exact_winding(const GeomView& g, V3 x, double w_hierarchical) {
     return {g.num_boundary ? capped_winding_number(g, x, w_hierarchical) : exact_winding_number(g, x), kExactWindingSlack};
 }
-CADMATE_HD Winding exact_winding(const GeomView& g, V3 x) {
-    return g.num_boundary ? exact_winding(g, x, winding_number(g, x)) : Winding{exact_winding_number(g, x), kExactWindingSlack};
-}
 
 // The winding number at x that inside-ness (>= 0.5) is read from: the hierarchical one, or
 // the exact one where g's is not an integer off the surface and the hierarchical value lies
