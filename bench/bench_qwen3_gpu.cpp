@@ -4,7 +4,9 @@
 //     roofline tokens/s = bandwidth / bytes of the weights one decode step reads;
 //   - batch 1: a prompt of --prompt tokens, then --new greedy decode steps (tokens/s);
 //   - batch --prompts x --samples: every prompt prefilled once and forked into the samples
-//     (shared KV pages), then --new greedy decode steps over all sequences at once.
+//     (shared KV pages), then --new greedy decode steps over all sequences at once (the
+//     samples of a prompt read its pages once: lm_attention_shared), then --new / 4 more
+//     with every row reading them on its own (lm_attention), for the ratio.
 // Greedy picks are made on the device (no logits copy). Batch 1 runs twice in the same
 // process: the decode path (lm_gemv + split attention + CUDA graphs) and the plain one
 // (cuBLAS, unsplit attention, launches one by one), then a profiled pass of each batch size
@@ -181,12 +183,30 @@ int main(int argc, char** argv) {
     const double batch_tps = double(B) * fresh / decode_s;
     const double batch_e2e_tps = double(B) * fresh / (decode_s + prefill_s);
     const gpu::Qwen3Gpu::Profile pb = profiled(seqs, next, 4);
+    const std::int64_t shared_chunks = lm->shared_prefix_chunks();
+    // The same batch with every row reading its prompt pages on its own (lm_attention), same
+    // sequences continued for `ab` more steps: the shared-prefix attention's gain.
+    const int ab = std::max(1, fresh / 4);
+    lm->set_shared_prefix(false);
+    cudaDeviceSynchronize();
+    t0 = now_s();
+    for (int step = 0; step < ab; ++step) {
+        std::vector<model::LmStep> st;
+        for (int i = 0; i < B; ++i) st.push_back({seqs[i], next[i]});
+        pick(st, rows, &next);
+    }
+    cudaDeviceSynchronize();
+    const double unshared_tps = double(B) * ab / (now_s() - t0);
+    const gpu::Qwen3Gpu::Profile pu = profiled(seqs, next, 4);
+    lm->set_shared_prefix(true);
 
     std::fprintf(stderr,
                  "bench_qwen3_gpu: batch 1 plain path (cuBLAS, unsplit attention, no graphs): %.1f tokens/s\n"
                  "bench_qwen3_gpu: profiled step (plain launches), batch 1: GEMM %.3f ms, attention %.3f ms, other %.3f ms; "
-                 "batch %d: GEMM %.3f ms, attention %.3f ms, other %.3f ms\n",
-                 plain_tps, p1.gemm_ms, p1.attention_ms, p1.other_ms, B, pb.gemm_ms, pb.attention_ms, pb.other_ms);
+                 "batch %d: GEMM %.3f ms, attention %.3f ms, other %.3f ms (shared-prefix attention in %lld chunks; "
+                 "without it: attention %.3f ms, %.0f tokens/s over %d more steps)\n",
+                 plain_tps, p1.gemm_ms, p1.attention_ms, p1.other_ms, B, pb.gemm_ms, pb.attention_ms, pb.other_ms,
+                 static_cast<long long>(shared_chunks), pu.attention_ms, unshared_tps, ab);
     std::fprintf(stderr,
                  "bench_qwen3_gpu: batch 1: %.1f tokens/s = %.1f%% of the %.1f tokens/s roofline\n"
                  "bench_qwen3_gpu: batch %d x %d: prefill %.3f s, decode %.3f s for %d steps: %.0f tokens/s decode, %.0f end to end\n",
@@ -197,10 +217,13 @@ int main(int argc, char** argv) {
                 "\"batch1_roofline_fraction\": %.4f, \"prompts\": %d, \"samples\": %d, \"batch_prefill_s\": %.4f, "
                 "\"batch_decode_s\": %.4f, \"batch_decode_tokens_per_s\": %.2f, \"batch_end_to_end_tokens_per_s\": %.2f, "
                 "\"batch1_plain_tokens_per_s\": %.3f, \"profile_batch1_ms\": {\"gemm\": %.4f, \"attention\": %.4f, \"other\": %.4f}, "
-                "\"profile_batch_ms\": {\"gemm\": %.4f, \"attention\": %.4f, \"other\": %.4f}}\n",
+                "\"profile_batch_ms\": {\"gemm\": %.4f, \"attention\": %.4f, \"other\": %.4f}, "
+                "\"shared_prefix_chunks\": %lld, \"batch_unshared_decode_tokens_per_s\": %.2f, "
+                "\"profile_batch_unshared_ms\": {\"gemm\": %.4f, \"attention\": %.4f, \"other\": %.4f}}\n",
                 shape.c_str(), gpu::cuda_device_props(0).name.c_str(), wbytes, bw, init_s, prompt, fresh, b1_tps, roofline_tps,
                 b1_tps / roofline_tps, prompts, samples, prefill_s, decode_s, batch_tps, batch_e2e_tps, plain_tps, p1.gemm_ms,
-                p1.attention_ms, p1.other_ms, pb.gemm_ms, pb.attention_ms, pb.other_ms);
+                p1.attention_ms, p1.other_ms, pb.gemm_ms, pb.attention_ms, pb.other_ms,
+                static_cast<long long>(shared_chunks), unshared_tps, pu.gemm_ms, pu.attention_ms, pu.other_ms);
 #endif
     return 0;
 }

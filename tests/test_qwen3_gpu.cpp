@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <random>
 
 #include "device/device_select.hpp"
@@ -19,6 +20,8 @@
 #include "model/common/model_error.hpp"
 #include "model/generate/generate.hpp"
 #include "model/qwen3/kernels.hpp"
+#include "model/qwen3/paged_kv.hpp"
+#include "model/qwen3/shared_prefix_plan.hpp"
 #include "model/sampling/sampler.hpp"
 
 #include <algorithm>
@@ -49,6 +52,53 @@ std::vector<float> download_f32(const DeviceBuffer& b, std::size_t n) {
     std::vector<float> v(n);
     b.download(v.data(), n * 4);
     return v;
+}
+
+// n values of type t (fp32 or bf16) as fp32.
+std::vector<float> download_typed(const DeviceBuffer& b, std::size_t n, LmType t) {
+    if (t == LmType::f32) return download_f32(b, n);
+    std::vector<std::uint16_t> raw(n);
+    b.download(raw.data(), n * 2);
+    std::vector<float> out(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::uint32_t u = std::uint32_t(raw[i]) << 16;
+        std::memcpy(&out[i], &u, 4);
+    }
+    return out;
+}
+
+// Causal GQA attention over a paged cache in double, straight from the definition (softmax
+// of q.k / sqrt(D) over [0, len[r]), then the weighted values): [R][NH][D].
+std::vector<double> brute_attention(const std::vector<float>& q, const std::vector<float>& kc,
+                                    const std::vector<float>& vc, const std::vector<int>& pages,
+                                    const std::vector<int>& off, const std::vector<int>& len, int page, int NH, int NKV,
+                                    int D) {
+    const int R = static_cast<int>(len.size()), KD = NKV * D;
+    std::vector<double> out(static_cast<std::size_t>(R) * NH * D);
+    for (int r = 0; r < R; ++r)
+        for (int h = 0; h < NH; ++h) {
+            const int kvh = h / (NH / NKV);
+            std::vector<double> s(len[r]);
+            double mx = -1e300;
+            for (int p = 0; p < len[r]; ++p) {
+                const int sl = pages[off[r] + p / page] * page + p % page;
+                double dot = 0;
+                for (int i = 0; i < D; ++i) dot += double(q[(r * NH + h) * D + i]) * kc[sl * KD + kvh * D + i];
+                s[p] = dot / std::sqrt(double(D));
+                mx = std::max(mx, s[p]);
+            }
+            double sum = 0;
+            for (auto& x : s) sum += (x = std::exp(x - mx));
+            for (int i = 0; i < D; ++i) {
+                double o = 0;
+                for (int p = 0; p < len[r]; ++p) {
+                    const int sl = pages[off[r] + p / page] * page + p % page;
+                    o += s[p] / sum * vc[sl * KD + kvh * D + i];
+                }
+                out[(static_cast<std::size_t>(r) * NH + h) * D + i] = o;
+            }
+        }
+    return out;
 }
 }  // namespace
 #endif
@@ -151,43 +201,13 @@ TEST(Qwen3GpuKernels, PagedAttentionMatchesBruteForce) {
                 if (splits > 1) sp = {splits, split_len, dwork.as<float>()};
                 gpu::lm_attention(dq.as<float>(), dk.data(), dv.data(), t, dp.as<int>(), doff.as<int>(), dlen.as<int>(),
                                   page, R, NH, NKV, D, dout.data(), nullptr, sp);
-                std::vector<float> out(R * NH * D);
-                if (t == LmType::f32) {
-                    out = download_f32(dout, out.size());
-                } else {
-                    std::vector<std::uint16_t> raw(out.size());
-                    dout.download(raw.data(), raw.size() * 2);
-                    for (std::size_t i = 0; i < raw.size(); ++i) {
-                        const std::uint32_t u = std::uint32_t(raw[i]) << 16;
-                        std::memcpy(&out[i], &u, 4);
-                    }
-                }
+                const std::vector<float> out = download_typed(dout, R * NH * D, t);
                 const double tol = t == LmType::f32 ? 2e-5 : 1e-2;  // bf16 output: 8 mantissa bits
-                for (int r = 0; r < R; ++r)
-                    for (int h = 0; h < NH; ++h) {
-                        const int kvh = h / (NH / NKV);
-                        std::vector<double> s(len[r]);
-                        double mx = -1e300;
-                        for (int p = 0; p < len[r]; ++p) {
-                            const int sl = pages[off[r] + p / page] * page + p % page;
-                            double dot = 0;
-                            for (int i = 0; i < D; ++i) dot += double(q[(r * NH + h) * D + i]) * kc[sl * KD + kvh * D + i];
-                            s[p] = dot / std::sqrt(double(D));
-                            mx = std::max(mx, s[p]);
-                        }
-                        double sum = 0;
-                        for (auto& x : s) sum += (x = std::exp(x - mx));
-                        for (int i = 0; i < D; ++i) {
-                            double o = 0;
-                            for (int p = 0; p < len[r]; ++p) {
-                                const int sl = pages[off[r] + p / page] * page + p % page;
-                                o += s[p] / sum * vc[sl * KD + kvh * D + i];
-                            }
-                            ASSERT_NEAR(out[(r * NH + h) * D + i], o, tol * std::max(1.0, std::abs(o)))
-                                << NH << "/" << NKV << "/" << D << " r" << r << " splits " << splits << " bf16 "
-                                << (t == LmType::bf16);
-                        }
-                    }
+                const std::vector<double> want = brute_attention(q, kc, vc, pages, off, len, page, NH, NKV, D);
+                for (std::size_t i = 0; i < want.size(); ++i)
+                    ASSERT_NEAR(out[i], want[i], tol * std::max(1.0, std::abs(want[i])))
+                        << NH << "/" << NKV << "/" << D << " at " << i << " splits " << splits << " bf16 "
+                        << (t == LmType::bf16);
             }
     // The split policy: few rows on many SMs split into power-of-two chunk counts; a full GPU
     // or a short context does not; a small workspace doubles the chunk length instead.
@@ -202,6 +222,81 @@ TEST(Qwen3GpuKernels, PagedAttentionMatchesBruteForce) {
     const auto c = gpu::lm_attention_split(1, 8, 4096, 132, &dummy, gpu::lm_attention_work_floats(1, 32, 128, 16), 32, 128);
     EXPECT_EQ(c.splits, 16);
     EXPECT_EQ(c.split_len, 256);
+#endif
+}
+
+TEST(Qwen3GpuKernels, SharedPrefixAttentionMatchesBruteForce) {
+    REQUIRE_GPU();
+#if CADMATE_HAVE_CUDA
+    // A decode step as generation makes it, from the paged cache's own forks: a 13-token
+    // prompt forked into 9 samples (more than a block holds for G >= 4), an 8-token one into
+    // 3, a 3-token one (no full page: nothing shared) into 2, an unrelated sequence in two
+    // rows (prefill-like); samples ahead by 0..5 tokens of their own. Every grouping shape
+    // (G = 1..16 query heads a kv head, head_dim 16..128 incl. 24 and 40, whose lanes are
+    // partly idle), fp32 and bf16, against the definition and against lm_attention.
+    for (const LmType t : {LmType::f32, LmType::bf16})
+        for (const auto& [NH, NKV, D] : {std::tuple{8, 2, 128}, std::tuple{32, 8, 128}, std::tuple{4, 4, 16},
+                                         std::tuple{16, 1, 64}, std::tuple{6, 3, 24}, std::tuple{8, 1, 40}}) {
+            ASSERT_TRUE(gpu::lm_shared_attention_supports(NH, NKV, D));
+            const int page = 4, rb = gpu::lm_shared_attention_rows_per_block(NH, NKV);
+            model::PagedKvBook book(256, page);
+            std::vector<int> seqs;
+            std::mt19937 rng(11);
+            for (const auto& [n, k] : {std::pair{13, 9}, std::pair{8, 3}, std::pair{3, 2}}) {
+                const int base = book.create();
+                for (int i = 0; i < n; ++i) book.append(base);
+                std::vector<model::PageCopy> copies;
+                std::vector<int> group = {base};
+                for (int j = 1; j < k; ++j) group.push_back(book.fork(base, &copies));
+                for (int q : group)
+                    for (int e = static_cast<int>(rng() % 6); e > 0; --e) book.append(q);
+                seqs.insert(seqs.end(), group.begin(), group.end());
+            }
+            const int lone = book.create();
+            for (int i = 0; i < 6; ++i) book.append(lone);
+            seqs.push_back(lone);
+            seqs.push_back(lone);
+            std::vector<int> len, off, pages;
+            for (int q : seqs) {
+                book.append(q);
+                len.push_back(book.length(q));
+            }
+            std::map<int, int> off_of;
+            for (int q : seqs) {
+                auto it = off_of.find(q);
+                if (it == off_of.end()) {
+                    it = off_of.emplace(q, static_cast<int>(pages.size())).first;
+                    pages.insert(pages.end(), book.pages(q).begin(), book.pages(q).end());
+                }
+                off.push_back(it->second);
+            }
+            const model::SharedPrefixPlan plan = model::plan_shared_prefix(pages, off, len, page, rb);
+            ASSERT_GT(plan.shared_reads_saved, 0);
+            const int R = static_cast<int>(seqs.size()), slots = 256 * page, KD = NKV * D;
+            auto kc = randn(slots * KD, 12), vc = randn(slots * KD, 13);
+            if (t == LmType::bf16)
+                for (auto* v : {&kc, &vc})
+                    for (float& x : *v) x = bf16_round(x);
+            const auto q = randn(R * NH * D, 14);
+            std::vector<int> table = plan.block_rows;
+            table.insert(table.end(), plan.block_prefix.begin(), plan.block_prefix.end());
+            DeviceBuffer dq = DeviceBuffer::from(q), dk = upload_typed(kc, t), dv = upload_typed(vc, t),
+                         dp = DeviceBuffer::from(pages), doff = DeviceBuffer::from(off), dlen = DeviceBuffer::from(len),
+                         dtab = DeviceBuffer::from(table), dout(R * NH * D * 4), dref(R * NH * D * 4);
+            gpu::lm_attention_shared(dq.as<float>(), dk.data(), dv.data(), t, dp.as<int>(), doff.as<int>(),
+                                     dlen.as<int>(), page, NH, NKV, D, dtab.as<int>(),
+                                     dtab.as<int>() + plan.blocks() * rb, plan.blocks(), dout.data(), nullptr);
+            gpu::lm_attention(dq.as<float>(), dk.data(), dv.data(), t, dp.as<int>(), doff.as<int>(), dlen.as<int>(), page,
+                              R, NH, NKV, D, dref.data(), nullptr);
+            const std::vector<float> out = download_typed(dout, R * NH * D, t), ref = download_typed(dref, R * NH * D, t);
+            const std::vector<double> want = brute_attention(q, kc, vc, pages, off, len, page, NH, NKV, D);
+            const double tol = t == LmType::f32 ? 2e-5 : 1e-2;
+            for (std::size_t i = 0; i < want.size(); ++i) {
+                ASSERT_NEAR(out[i], want[i], tol * std::max(1.0, std::abs(want[i])))
+                    << NH << "/" << NKV << "/" << D << " row " << i / (NH * D) << " bf16 " << (t == LmType::bf16);
+                if (t == LmType::f32) ASSERT_NEAR(out[i], ref[i], 1e-5 * std::max(1.0f, std::abs(ref[i])));
+            }
+        }
 #endif
 }
 
@@ -460,6 +555,76 @@ TEST(Qwen3Gpu, ForksOfAPagedPrefixDecodeLikeFreshSequences) {
     EXPECT_EQ(lm.length(base), len_before);
     lm.release(base), lm.release(f1), lm.release(f2);
     EXPECT_EQ(lm.free_kv_pages(), 16);
+#endif
+}
+
+TEST(Qwen3Gpu, ForkedSamplesReadingTheirPromptOnceDecodeLikeFreshSequences) {
+    REQUIRE_GPU();
+#if CADMATE_HAVE_CUDA
+    // The forward with shared-prefix attention (forced on for this small model: any block
+    // count fills "the GPU"): an 11-token prompt forked into 12 samples, a 6-token one into 5,
+    // and an unrelated sequence, three batched decode steps with different tokens a row;
+    // every row's logits against the CPU prefilling its whole sequence from scratch.
+    const std::string dir = model_test::source_path("tests/fixtures/qwen3-tiny-untied");
+    ASSERT_TRUE(std::filesystem::exists(dir + "/config.json")) << dir;
+    const model::Qwen3Weights w = model::load_qwen3_weights(model::Checkpoint(dir));
+    const model::Qwen3Cpu cpu(w);
+    gpu::Qwen3GpuOptions opt;
+    opt.dtype = LmType::f32;
+    opt.page_size = 4;
+    opt.kv_tokens = 1024;
+    opt.shared_prefix_min_blocks = 1;
+    gpu::Qwen3Gpu lm(w, opt);
+    const int V = lm.config().vocab_size;
+    std::vector<int> seqs;
+    std::vector<std::vector<int>> text;  // every row's tokens so far
+    for (const auto& [prompt, k] : {std::pair{std::vector<int>{5, 9, 2, 77, 31, 8, 120, 3, 3, 64, 200}, 12},
+                                    std::pair{std::vector<int>{1, 2, 3, 4, 5, 6}, 5}, std::pair{std::vector<int>{42, 43}, 1}}) {
+        const int base = lm.new_sequence();
+        std::vector<model::LmStep> steps;
+        for (int t : prompt) steps.push_back({base, t});
+        lm.forward(steps, std::vector<int>{});
+        for (int j = 0; j < k; ++j) {
+            seqs.push_back(j == 0 ? base : lm.fork(base));
+            text.push_back(prompt);
+        }
+    }
+    const int R = static_cast<int>(seqs.size());
+    std::vector<int> rows(R);
+    std::iota(rows.begin(), rows.end(), 0);
+    const std::int64_t before = lm.shared_prefix_chunks();
+    std::vector<float> got;
+    for (int step = 0; step < 3; ++step) {
+        std::vector<model::LmStep> st;
+        for (int r = 0; r < R; ++r) {
+            const int tok = (17 * r + 31 * step + 7) % V;
+            st.push_back({seqs[r], tok});
+            text[r].push_back(tok);
+        }
+        got = lm.forward(st, rows);
+    }
+    EXPECT_EQ(lm.shared_prefix_chunks() - before, 3);
+    for (int r = 0; r < R; ++r) {
+        model::KVCache kc = cpu.new_cache();
+        const auto want = cpu.prefill(kc, text[r]);
+        std::vector<float> g(got.begin() + r * V, got.begin() + (r + 1) * V);
+        EXPECT_LT(max_abs_diff(g, want), 1e-4) << "row " << r;
+    }
+    // One more step with the plain attention (on forks of every row: the same history) gives
+    // the same logits as with the shared prefix, to fp32 rounding.
+    std::vector<model::LmStep> st;
+    for (int r = 0; r < R; ++r) st.push_back({seqs[r], 9});
+    lm.set_shared_prefix(false);
+    std::vector<int> copies;
+    for (int r = 0; r < R; ++r) copies.push_back(lm.fork(seqs[r]));
+    std::vector<model::LmStep> st_copy;
+    for (int r = 0; r < R; ++r) st_copy.push_back({copies[r], 9});
+    const auto plain = lm.forward(st_copy, rows);
+    lm.set_shared_prefix(true);
+    const std::int64_t mid = lm.shared_prefix_chunks();
+    const auto shared = lm.forward(st, rows);
+    EXPECT_EQ(lm.shared_prefix_chunks() - mid, 1);
+    EXPECT_LT(max_abs_diff(shared, plain), 1e-5);
 #endif
 }
 

@@ -19,6 +19,7 @@
 
 #include "kernels/common/cuda_check.cuh"
 #include "kernels/model/lm_kernels.hpp"
+#include "kernels/model/lm_kv_load.cuh"
 #include "kernels/model/lm_type.cuh"
 
 namespace cadmate::gpu {
@@ -26,41 +27,6 @@ namespace {
 
 constexpr int kWarps = 4;
 constexpr int kUnroll = 4;
-
-// EPL contiguous values at p (lane's slice of a row of D), as fp32; zeros past D.
-template <class T, int EPL, bool VEC>
-__device__ __forceinline__ void load_slice(const T* __restrict__ p, int lane, int D, float (&out)[EPL]) {
-    const int d0 = lane * EPL;
-    if constexpr (VEC) {
-        if (d0 < D) {  // D % EPL == 0: the whole slice is in range
-            if constexpr (sizeof(T) * EPL == 16) {
-                const uint4 u = __ldg(reinterpret_cast<const uint4*>(p + d0));
-                const T* t = reinterpret_cast<const T*>(&u);
-#pragma unroll
-                for (int j = 0; j < EPL; ++j) out[j] = to_f32(t[j]);
-            } else if constexpr (sizeof(T) * EPL == 8) {
-                const uint2 u = __ldg(reinterpret_cast<const uint2*>(p + d0));
-                const T* t = reinterpret_cast<const T*>(&u);
-#pragma unroll
-                for (int j = 0; j < EPL; ++j) out[j] = to_f32(t[j]);
-            } else if constexpr (sizeof(T) * EPL == 4) {
-                const unsigned u = __ldg(reinterpret_cast<const unsigned*>(p + d0));
-                const T* t = reinterpret_cast<const T*>(&u);
-#pragma unroll
-                for (int j = 0; j < EPL; ++j) out[j] = to_f32(t[j]);
-            } else {
-#pragma unroll
-                for (int j = 0; j < EPL; ++j) out[j] = to_f32(p[d0 + j]);
-            }
-            return;
-        }
-#pragma unroll
-        for (int j = 0; j < EPL; ++j) out[j] = 0.f;
-    } else {
-#pragma unroll
-        for (int j = 0; j < EPL; ++j) out[j] = d0 + j < D ? to_f32(p[d0 + j]) : 0.f;
-    }
-}
 
 template <class T, int G, int EPL, bool VEC>
 __global__ void __launch_bounds__(kWarps * 32) attention_kernel(

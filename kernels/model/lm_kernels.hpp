@@ -59,6 +59,17 @@ void lm_attention(const float* q, const void* k_cache, const void* v_cache, LmTy
                   const int* page_off, const int* len, int page_size, int rows, int NH, int NKV, int D, void* out,
                   void* stream, const LmAttentionSplit& split = {});
 
+// The same attention for rows grouped by a shared-prefix plan (model/qwen3/
+// shared_prefix_plan.hpp): block b of `blocks` holds the rows block_rows[b * RB ..] (RB =
+// lm_shared_attention_rows_per_block; -1 pads) whose positions [0, block_prefix[b]) have
+// the same page ids; that prefix is read once for all of them. Same result as lm_attention
+// to fp32 rounding. Shapes: lm_shared_attention_supports (else use lm_attention).
+int lm_shared_attention_rows_per_block(int NH, int NKV);  // 32 / (NH / NKV); 0: unsupported
+bool lm_shared_attention_supports(int NH, int NKV, int D);
+void lm_attention_shared(const float* q, const void* k_cache, const void* v_cache, LmType t, const int* pages,
+                         const int* page_off, const int* len, int page_size, int NH, int NKV, int D,
+                         const int* block_rows, const int* block_prefix, int blocks, void* out, void* stream);
+
 // Skinny GEMM for decode steps of 1..8 rows, where the product is a stream of the weights:
 // Y[r, o] = sum_i X[r, i] W[o, i] + beta Y[r, o] for W [out, in] and X [rows, in] of type t,
 // Y [rows, out] fp32, fp32 accumulation (the CPU twin is model/qwen3/kernels.hpp linear()).

@@ -23,6 +23,7 @@
 #include "model/common/model_error.hpp"
 #include "model/qwen3/kernels.hpp"
 #include "model/qwen3/paged_kv.hpp"
+#include "model/qwen3/shared_prefix_plan.hpp"
 
 namespace cadmate::gpu {
 
@@ -75,6 +76,8 @@ struct Qwen3Gpu::Impl {
     DeviceBuffer h, xn, qkv, q, att, gu, act, xo, logits, ints, greedy_tok, greedy_lp, kept, uni, scratch;
     DeviceBuffer row_embeds;  // this chunk's embedding rows, then its DeepStack rows (fp32)
     std::size_t wbytes = 0;
+    std::int64_t shared_chunks = 0;
+    int shared_blocks = 0;  // this chunk's shared-prefix attention blocks (0: lm_attention); tables after the embedding rows
 
     int QD() const { return c.num_attention_heads * c.head_dim; }
     int KD() const { return c.num_key_value_heads * c.head_dim; }
@@ -130,6 +133,27 @@ struct Qwen3Gpu::Impl {
         tab.reserve(sz(8, R) + pages.size());
         for (const auto* v : {&tokens, &pos, &slot, &page_off, &len, &out, &pages, &emb.rows})
             tab.insert(tab.end(), v->begin(), v->end());
+        const int max_len = R ? *std::max_element(len.begin(), len.end()) : 0;
+        const bool small = R <= opt.gemv_max_rows && R <= kLmGemvMaxRows;
+        const int n_pages = static_cast<int>(pages.size());
+        const LmAttentionSplit split =
+            small ? lm_attention_split(R, NKV, max_len, sm_count, attn_work.as<float>(), attn_work.bytes() / 4, NH, D)
+                  : LmAttentionSplit{};
+        // Rows that share prompt pages (forked samples): attention reads each shared prefix
+        // once a block of rows when that saves a quarter of the positions read and the
+        // blocks still fill the GPU (one a SM); decode chunks of <= 8 rows keep the split path.
+        shared_blocks = 0;
+        if (!small && opt.shared_prefix && lm_shared_attention_supports(NH, NKV, D)) {
+            const model::SharedPrefixPlan plan =
+                model::plan_shared_prefix(pages, page_off, len, opt.page_size, lm_shared_attention_rows_per_block(NH, NKV));
+            const long fill = opt.shared_prefix_min_blocks > 0 ? opt.shared_prefix_min_blocks : sm_count;
+            if (4 * plan.shared_reads_saved >= plan.positions && static_cast<long>(plan.blocks()) * NKV >= fill) {
+                shared_blocks = plan.blocks();
+                shared_chunks += 1;
+                tab.insert(tab.end(), plan.block_rows.begin(), plan.block_rows.end());
+                tab.insert(tab.end(), plan.block_prefix.begin(), plan.block_prefix.end());
+            }
+        }
         // Headroom (a power of two): the page lists grow every page_size tokens, and a moved
         // table would invalidate the captured graphs that read it.
         std::size_t table_bytes = 4096;
@@ -150,12 +174,6 @@ struct Qwen3Gpu::Impl {
             row_embeds.reserve(emb.data.size() * 4);
             row_embeds.upload(emb.data.data(), emb.data.size() * 4);
         }
-        const int max_len = R ? *std::max_element(len.begin(), len.end()) : 0;
-        const bool small = R <= opt.gemv_max_rows && R <= kLmGemvMaxRows;
-        const int n_pages = static_cast<int>(pages.size());
-        const LmAttentionSplit split =
-            small ? lm_attention_split(R, NKV, max_len, sm_count, attn_work.as<float>(), attn_work.bytes() / 4, NH, D)
-                  : LmAttentionSplit{};
 
         if (!(small && opt.graphs) || profiling || !emb.rows.empty()) {  // embedding rows: prefill, not captured
             mark(kOther);  // the start
@@ -204,6 +222,8 @@ struct Qwen3Gpu::Impl {
         const int *d_tok = d, *d_pos = d + R, *d_slot = d + (1 + P) * R, *d_off = d + (2 + P) * R,
                   *d_len = d + (3 + P) * R, *d_out = d + (4 + P) * R, *d_pages = d_out + O, *d_emb_rows = d_pages + n_pages;
         const int n_emb = static_cast<int>(emb.rows.size());
+        const int* d_block_rows = d_emb_rows + n_emb;  // the shared-prefix plan, when shared_blocks > 0
+        const int rows_per_block = lm_shared_attention_rows_per_block(NH, NKV);
         const float eps = static_cast<float>(c.rms_norm_eps);
         const int* d_axis = mrope_axis.bytes() ? mrope_axis.as<int>() : nullptr;
 
@@ -219,8 +239,13 @@ struct Qwen3Gpu::Impl {
                             L.qn.as<float>(), L.kn.as<float>(), eps, d_pos, P, d_axis, inv_freq.as<float>(), d_slot,
                             k_layer(l), v_layer(l), opt.dtype, q.as<float>(), stream);
             mark(kOther);
-            lm_attention(q.as<float>(), k_layer(l), v_layer(l), opt.dtype, d_pages, d_off, d_len, opt.page_size, R, NH,
-                         NKV, D, att.data(), stream, split);
+            if (shared_blocks > 0)
+                lm_attention_shared(q.as<float>(), k_layer(l), v_layer(l), opt.dtype, d_pages, d_off, d_len,
+                                    opt.page_size, NH, NKV, D, d_block_rows, d_block_rows + shared_blocks * rows_per_block,
+                                    shared_blocks, att.data(), stream);
+            else
+                lm_attention(q.as<float>(), k_layer(l), v_layer(l), opt.dtype, d_pages, d_off, d_len, opt.page_size, R,
+                             NH, NKV, D, att.data(), stream, split);
             mark(kAttention);
             gemm(L.o.data(), att.data(), h.as<float>(), H, R, QD(), 1.0f);
             mark(kGemm);
@@ -471,12 +496,14 @@ void Qwen3Gpu::set_decode_path(int gemv_max_rows, bool graphs) {
     impl_->opt.gemv_max_rows = gemv_max_rows;
     impl_->opt.graphs = graphs;
 }
+void Qwen3Gpu::set_shared_prefix(bool on) { impl_->opt.shared_prefix = on; }
 void Qwen3Gpu::set_profiling(bool on) {
     impl_->profiling = on;
     if (on) impl_->prof = Profile{};
 }
 Qwen3Gpu::Profile Qwen3Gpu::profile() const { return impl_->prof; }
 std::int64_t Qwen3Gpu::kv_capacity_tokens() const { return impl_->slots; }
+std::int64_t Qwen3Gpu::shared_prefix_chunks() const { return impl_->shared_chunks; }
 int Qwen3Gpu::free_kv_pages() const { return impl_->book->free_pages(); }
 
 int Qwen3Gpu::fork(int seq) {

@@ -24,6 +24,8 @@ struct Qwen3GpuOptions {
     int max_rows = 2048;      // rows per forward chunk (a longer prefill runs in chunks, in order)
     int gemv_max_rows = kLmGemvMaxRows;  // chunks of at most this many rows use lm_gemv, not cuBLAS (0: never)
     bool graphs = true;       // replay a captured CUDA graph for chunks that use lm_gemv (decode steps)
+    bool shared_prefix = true;  // larger chunks: read prompt pages shared by forked rows once (lm_attention_shared)
+    int shared_prefix_min_blocks = 0;  // ... when the plan has this many blocks x kv heads (0: the GPU's SM count)
 };
 
 class Qwen3Gpu final : public model::CausalLm {
@@ -66,6 +68,7 @@ public:
     std::size_t weight_bytes() const;  // bytes of every weight tensor read by one forward
     // Switches the small-chunk path at run time (benchmarks compare it with cuBLAS launches).
     void set_decode_path(int gemv_max_rows, bool graphs);
+    void set_shared_prefix(bool on);  // Qwen3GpuOptions::shared_prefix at run time (benchmarks compare both)
     // GPU time by kind of work, summed over the chunks run while profiling is on (events
     // between kernel groups; graphs are not used meanwhile, so the split is of plain launches).
     struct Profile {
@@ -75,6 +78,7 @@ public:
     void set_profiling(bool on);
     Profile profile() const;
     std::int64_t kv_capacity_tokens() const;
+    std::int64_t shared_prefix_chunks() const;  // chunks run so far with shared-prefix attention
     int free_kv_pages() const;
 
     struct Impl;  // opaque (defined in qwen3_gpu.cu)
