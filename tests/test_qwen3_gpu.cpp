@@ -233,10 +233,18 @@ TEST(Qwen3GpuKernels, SharedPrefixAttentionMatchesBruteForce) {
     // 3, a 3-token one (no full page: nothing shared) into 2, an unrelated sequence in two
     // rows (prefill-like); samples ahead by 0..5 tokens of their own. Every grouping shape
     // (G = 1..16 query heads a kv head, head_dim 16..128 incl. 24 and 40, whose lanes are
-    // partly idle), fp32 and bf16, against the definition and against lm_attention.
+    // partly idle), fp32 and bf16, against the definition and against lm_attention; bf16 at
+    // head_dim 128 both on tensor cores (lm_attention_shared_mma.cu) and on the CUDA cores.
+    struct Restore {
+        ~Restore() { gpu::lm_shared_attention_tensor_cores() = true; }
+    } restore;
+    for (const bool tc : {true, false})
     for (const LmType t : {LmType::f32, LmType::bf16})
-        for (const auto& [NH, NKV, D] : {std::tuple{8, 2, 128}, std::tuple{32, 8, 128}, std::tuple{4, 4, 16},
-                                         std::tuple{16, 1, 64}, std::tuple{6, 3, 24}, std::tuple{8, 1, 40}}) {
+        for (const auto& [NH, NKV, D] : {std::tuple{8, 2, 128}, std::tuple{32, 8, 128}, std::tuple{4, 4, 128},
+                                         std::tuple{16, 1, 128}, std::tuple{4, 4, 16}, std::tuple{16, 1, 64},
+                                         std::tuple{6, 3, 24}, std::tuple{8, 1, 40}}) {
+            if (!tc && !(t == LmType::bf16 && D == 128)) continue;  // the same run as with tc
+            gpu::lm_shared_attention_tensor_cores() = tc;
             ASSERT_TRUE(gpu::lm_shared_attention_supports(NH, NKV, D));
             const int page = 4, rb = gpu::lm_shared_attention_rows_per_block(NH, NKV);
             model::PagedKvBook book(256, page);
@@ -293,7 +301,8 @@ TEST(Qwen3GpuKernels, SharedPrefixAttentionMatchesBruteForce) {
             const double tol = t == LmType::f32 ? 2e-5 : 1e-2;
             for (std::size_t i = 0; i < want.size(); ++i) {
                 ASSERT_NEAR(out[i], want[i], tol * std::max(1.0, std::abs(want[i])))
-                    << NH << "/" << NKV << "/" << D << " row " << i / (NH * D) << " bf16 " << (t == LmType::bf16);
+                    << NH << "/" << NKV << "/" << D << " row " << i / (NH * D) << " bf16 " << (t == LmType::bf16)
+                    << " tensor cores " << tc;
                 if (t == LmType::f32) ASSERT_NEAR(out[i], ref[i], 1e-5 * std::max(1.0f, std::abs(ref[i])));
             }
         }

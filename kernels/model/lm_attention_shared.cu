@@ -23,6 +23,7 @@
 
 #include "kernels/common/cuda_check.cuh"
 #include "kernels/common/pdl.cuh"
+#include "kernels/model/lm_attention_shared_mma.hpp"
 #include "kernels/model/lm_kernels.hpp"
 #include "kernels/model/lm_kv_load.cuh"
 #include "kernels/model/lm_type.cuh"
@@ -241,6 +242,11 @@ int lm_shared_attention_rows_per_block(int NH, int NKV) {
     return (G == 1 || G == 2 || G == 4 || G == 8 || G == 16) ? kBlockSlots / G : 0;
 }
 
+bool& lm_shared_attention_tensor_cores() {
+    static bool on = true;
+    return on;
+}
+
 bool lm_shared_attention_supports(int NH, int NKV, int D) {
     return lm_shared_attention_rows_per_block(NH, NKV) > 0 && D % 8 == 0 && D > 0 && D <= 256;
 }
@@ -253,6 +259,11 @@ void lm_attention_shared(const float* q, const void* k_cache, const void* v_cach
         throw std::runtime_error("CUDA shared-prefix attention: unsupported shape (heads " + std::to_string(NH) +
                                  ", kv heads " + std::to_string(NKV) + ", head_dim " + std::to_string(D) +
                                  "): needs NH / NKV in {1, 2, 4, 8, 16} and head_dim a multiple of 8, <= 256");
+    if (t == LmType::bf16 && lm_shared_attention_mma_supports(D) && lm_shared_attention_tensor_cores()) {
+        lm_attention_shared_mma(q, k_cache, v_cache, pages, page_off, len, page_size, NH, NKV, block_rows, block_prefix,
+                                blocks, out, stream);
+        return;
+    }
     int epl = 1;
     while (32 * epl < D) epl *= 2;
     const int G = NH / NKV;

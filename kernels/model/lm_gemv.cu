@@ -15,6 +15,7 @@
 #include <cuda_bf16.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -27,7 +28,6 @@ namespace cadmate::gpu {
 namespace {
 
 constexpr int kWarpsPerBlock = 8;
-constexpr int kUnroll = 4;
 
 // Sum over the 16 bytes w and x (8 bf16 or 4 fp32 each), fp32.
 __device__ __forceinline__ float dot16(const uint4& w, const uint4& x, const __nv_bfloat16*) {
@@ -51,7 +51,7 @@ __device__ __forceinline__ float dot16(const uint4& w, const uint4& x, const flo
     return s;
 }
 
-template <class T, int R, bool VEC>
+template <class T, int R, bool VEC, int kUnroll>
 __global__ void __launch_bounds__(kWarpsPerBlock * 32)
     gemv_kernel(const T* __restrict__ W, const T* __restrict__ X, int out, int in, float beta, float* __restrict__ Y) {
     const int lane = threadIdx.x & 31;
@@ -110,18 +110,35 @@ __global__ void __launch_bounds__(kWarpsPerBlock * 32)
     }
 }
 
-template <class T, int R>
-void launch(const void* W, const void* X, int out, int in, float beta, float* Y, cudaStream_t s) {
+template <class T, int R, int U>
+void launch_u(const void* W, const void* X, int out, int in, float beta, float* Y, cudaStream_t s) {
     const unsigned blocks = static_cast<unsigned>((out + kWarpsPerBlock - 1) / kWarpsPerBlock);
     const bool vec = (static_cast<std::size_t>(in) * sizeof(T)) % 16 == 0 &&
                      reinterpret_cast<std::uintptr_t>(W) % 16 == 0 && reinterpret_cast<std::uintptr_t>(X) % 16 == 0;
     if (vec)
-        launch_pdl(gemv_kernel<T, R, true>, blocks, kWarpsPerBlock * 32, 0, s, static_cast<const T*>(W),
+        launch_pdl(gemv_kernel<T, R, true, U>, blocks, kWarpsPerBlock * 32, 0, s, static_cast<const T*>(W),
                    static_cast<const T*>(X), out, in, beta, Y);
     else
-        launch_pdl(gemv_kernel<T, R, false>, blocks, kWarpsPerBlock * 32, 0, s, static_cast<const T*>(W),
+        launch_pdl(gemv_kernel<T, R, false, U>, blocks, kWarpsPerBlock * 32, 0, s, static_cast<const T*>(W),
                    static_cast<const T*>(X), out, in, beta, Y);
     CADMATE_CUDA_CHECK_LAUNCH("gemv_kernel");
+}
+
+int unroll_choice() {
+    static const int u = [] {
+        const char* e = std::getenv("CADMATE_GEMV_UNROLL");
+        return e ? std::atoi(e) : 4;
+    }();
+    return u;
+}
+
+template <class T, int R>
+void launch(const void* W, const void* X, int out, int in, float beta, float* Y, cudaStream_t s) {
+    switch (unroll_choice()) {
+        case 8: return launch_u<T, R, 8>(W, X, out, in, beta, Y, s);
+        case 16: return launch_u<T, R, 16>(W, X, out, in, beta, Y, s);
+        default: return launch_u<T, R, 4>(W, X, out, in, beta, Y, s);
+    }
 }
 
 }  // namespace

@@ -66,6 +66,9 @@ void lm_attention(const float* q, const void* k_cache, const void* v_cache, LmTy
 // to fp32 rounding. Shapes: lm_shared_attention_supports (else use lm_attention).
 int lm_shared_attention_rows_per_block(int NH, int NKV);  // 32 / (NH / NKV); 0: unsupported
 bool lm_shared_attention_supports(int NH, int NKV, int D);
+// bf16 caches with head_dim 128 take the tensor-core kernel (lm_attention_shared_mma.cu)
+// unless this is set false (tests and benchmarks compare the two).
+bool& lm_shared_attention_tensor_cores();
 void lm_attention_shared(const float* q, const void* k_cache, const void* v_cache, LmType t, const int* pages,
                          const int* page_off, const int* len, int page_size, int NH, int NKV, int D,
                          const int* block_rows, const int* block_prefix, int blocks, void* out, void* stream);
