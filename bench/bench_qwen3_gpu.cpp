@@ -7,10 +7,9 @@
 //     (shared KV pages), then --new greedy decode steps over all sequences at once (the
 //     samples of a prompt read its pages once: lm_attention_shared), then --new / 4 more
 //     with every row reading them on its own (lm_attention), for the ratio.
-// Greedy picks are made on the device (no logits copy). Batch 1 runs three times in the same
-// process: the decode path (lm_gemv + split attention + CUDA graphs + programmatic dependent
-// launch), the same without the latter, and the plain one (cuBLAS, unsplit attention,
-// launches one by one), then a profiled pass of each batch size
+// Greedy picks are made on the device (no logits copy). Batch 1 runs twice in the same
+// process: the decode path (lm_gemv + split attention + CUDA graphs) and the plain one
+// (cuBLAS, unsplit attention, launches one by one), then a profiled pass of each batch size
 // splits GPU time into GEMMs, attention and the rest. JSON on stdout, a summary on stderr.
 // Usage: bench_qwen3_gpu [--shape 8b|tiny] [--prompt 128] [--new 128] [--prompts 64] [--samples 8]
 #include <chrono>
@@ -121,15 +120,6 @@ int main(int argc, char** argv) {
     double t0 = now_s();
     for (int i = 0; i < fresh; ++i) pick({{s1, tok[0]}}, {0}, &tok);
     const double b1_s = now_s() - t0;
-    // The same decode path with each kernel launched after the one before has finished
-    // (no programmatic dependent launch), same sequence continued.
-    lm->set_pdl(false);
-    for (int w = 0; w < 3; ++w) pick({{s1, tok[0]}}, {0}, &tok);
-    cudaDeviceSynchronize();
-    t0 = now_s();
-    for (int i = 0; i < fresh; ++i) pick({{s1, tok[0]}}, {0}, &tok);
-    const double serial_s = now_s() - t0;
-    lm->set_pdl(true);
     // The same steps on the plain path, same sequence continued (context grows by `fresh`:
     // the attention share is small at these lengths), then a profiled pass.
     lm->set_decode_path(0, false);
@@ -157,8 +147,7 @@ int main(int argc, char** argv) {
     std::vector<int> one = {s1}, one_next = {tok[0]};
     const gpu::Qwen3Gpu::Profile p1 = profiled(one, one_next, 16);
     lm->release(s1);
-    const double b1_tps = fresh / b1_s, roofline_tps = bw / wbytes, plain_tps = fresh / plain_s,
-                 serial_tps = fresh / serial_s;
+    const double b1_tps = fresh / b1_s, roofline_tps = bw / wbytes, plain_tps = fresh / plain_s;
 
     // Batch prompts x samples with shared prefixes.
     t0 = now_s();
@@ -219,10 +208,9 @@ int main(int argc, char** argv) {
                  plain_tps, p1.gemm_ms, p1.attention_ms, p1.other_ms, B, pb.gemm_ms, pb.attention_ms, pb.other_ms,
                  static_cast<long long>(shared_chunks), pu.attention_ms, unshared_tps, ab);
     std::fprintf(stderr,
-                 "bench_qwen3_gpu: batch 1: %.1f tokens/s = %.1f%% of the %.1f tokens/s roofline (%.1f without "
-                 "programmatic dependent launch)\n"
+                 "bench_qwen3_gpu: batch 1: %.1f tokens/s = %.1f%% of the %.1f tokens/s roofline\n"
                  "bench_qwen3_gpu: batch %d x %d: prefill %.3f s, decode %.3f s for %d steps: %.0f tokens/s decode, %.0f end to end\n",
-                 b1_tps, 100 * b1_tps / roofline_tps, roofline_tps, serial_tps, prompts, samples, prefill_s, decode_s, fresh, batch_tps,
+                 b1_tps, 100 * b1_tps / roofline_tps, roofline_tps, prompts, samples, prefill_s, decode_s, fresh, batch_tps,
                  batch_e2e_tps);
     std::printf("{\"shape\": \"%s\", \"device\": \"%s\", \"weight_bytes\": %.0f, \"copy_bandwidth_Bps\": %.4g, \"init_s\": %.3f, "
                 "\"prompt\": %d, \"new\": %d, \"batch1_tokens_per_s\": %.3f, \"roofline_tokens_per_s\": %.3f, "
@@ -230,12 +218,12 @@ int main(int argc, char** argv) {
                 "\"batch_decode_s\": %.4f, \"batch_decode_tokens_per_s\": %.2f, \"batch_end_to_end_tokens_per_s\": %.2f, "
                 "\"batch1_plain_tokens_per_s\": %.3f, \"profile_batch1_ms\": {\"gemm\": %.4f, \"attention\": %.4f, \"other\": %.4f}, "
                 "\"profile_batch_ms\": {\"gemm\": %.4f, \"attention\": %.4f, \"other\": %.4f}, "
-                "\"batch1_no_pdl_tokens_per_s\": %.3f, \"shared_prefix_chunks\": %lld, \"batch_unshared_decode_tokens_per_s\": %.2f, "
+                "\"shared_prefix_chunks\": %lld, \"batch_unshared_decode_tokens_per_s\": %.2f, "
                 "\"profile_batch_unshared_ms\": {\"gemm\": %.4f, \"attention\": %.4f, \"other\": %.4f}}\n",
                 shape.c_str(), gpu::cuda_device_props(0).name.c_str(), wbytes, bw, init_s, prompt, fresh, b1_tps, roofline_tps,
                 b1_tps / roofline_tps, prompts, samples, prefill_s, decode_s, batch_tps, batch_e2e_tps, plain_tps, p1.gemm_ms,
                 p1.attention_ms, p1.other_ms, pb.gemm_ms, pb.attention_ms, pb.other_ms,
-                serial_tps, static_cast<long long>(shared_chunks), unshared_tps, pu.gemm_ms, pu.attention_ms, pu.other_ms);
+                static_cast<long long>(shared_chunks), unshared_tps, pu.gemm_ms, pu.attention_ms, pu.other_ms);
 #endif
     return 0;
 }

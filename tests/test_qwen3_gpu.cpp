@@ -704,10 +704,7 @@ TEST(Qwen3Gpu, GraphsAndGemvGiveTheCublasLogits) {
     // The decode path (lm_gemv, split attention past 64 positions, replayed graphs) against the
     // plain path (cuBLAS, one block per row and kv head, launches one by one) on the same
     // steps: a 70-token prompt, three forks, 64 batched decode steps of three rows (so the
-    // graphs are captured, replayed, and re-captured when the attention split doubles). The
-    // plain path launches every kernel after the one before has finished; the decode path
-    // launches them as programmatic dependents (pdl.cuh): a third model, the decode path
-    // without that, gives bit for bit the decode path's logits (same kernels, same order).
+    // graphs are captured, replayed, and re-captured when the attention split doubles).
     const std::string dir = model_test::source_path("tests/fixtures/qwen3-tiny-untied");
     const model::Qwen3Weights w = model::load_qwen3_weights(model::Checkpoint(dir));
     gpu::Qwen3GpuOptions plain, fast;
@@ -715,32 +712,25 @@ TEST(Qwen3Gpu, GraphsAndGemvGiveTheCublasLogits) {
     plain.kv_tokens = fast.kv_tokens = 2048;
     plain.gemv_max_rows = 0;
     plain.graphs = false;
-    plain.pdl = false;
-    ASSERT_TRUE(fast.pdl);
-    gpu::Qwen3GpuOptions serial = fast;
-    serial.pdl = false;
-    gpu::Qwen3Gpu a(w, plain), b(w, fast), c(w, serial);
+    gpu::Qwen3Gpu a(w, plain), b(w, fast);
     const int V = a.config().vocab_size;
     std::vector<int> prompt(70);
     for (int i = 0; i < 70; ++i) prompt[i] = (i * 37 + 11) % V;
-    std::vector<int> sa, sb, sc;
-    for (gpu::Qwen3Gpu* lm : {&a, &b, &c}) {
+    std::vector<int> sa, sb;
+    for (gpu::Qwen3Gpu* lm : {&a, &b}) {
         const int s = lm->new_sequence();
         std::vector<model::LmStep> steps;
         for (int t : prompt) steps.push_back({s, t});
         lm->forward(steps, std::vector<int>{});
-        auto& seqs = lm == &a ? sa : lm == &b ? sb : sc;
+        auto& seqs = lm == &a ? sa : sb;
         for (int k = 0; k < 3; ++k) seqs.push_back(lm->fork(s));
     }
     std::vector<int> tok = {1, 2, 3};
     for (int step = 0; step < 64; ++step) {
-        std::vector<model::LmStep> xa, xb, xc;
-        for (int k = 0; k < 3; ++k)
-            xa.push_back({sa[k], tok[k]}), xb.push_back({sb[k], tok[k]}), xc.push_back({sc[k], tok[k]});
-        const auto la = a.forward(xa, std::vector<int>{0, 1, 2}), lb = b.forward(xb, std::vector<int>{0, 1, 2}),
-                   lc = c.forward(xc, std::vector<int>{0, 1, 2});
+        std::vector<model::LmStep> xa, xb;
+        for (int k = 0; k < 3; ++k) xa.push_back({sa[k], tok[k]}), xb.push_back({sb[k], tok[k]});
+        const auto la = a.forward(xa, std::vector<int>{0, 1, 2}), lb = b.forward(xb, std::vector<int>{0, 1, 2});
         ASSERT_LT(max_abs_diff(la, lb), 1e-4) << "step " << step;
-        ASSERT_EQ(lb, lc) << "step " << step;
         for (int k = 0; k < 3; ++k)
             tok[k] = static_cast<int>(std::max_element(la.begin() + k * V, la.begin() + (k + 1) * V) - (la.begin() + k * V));
     }

@@ -18,7 +18,6 @@
 #include <string>
 
 #include "kernels/common/cuda_check.cuh"
-#include "kernels/common/pdl.cuh"
 #include "kernels/model/lm_kernels.hpp"
 #include "kernels/model/lm_kv_load.cuh"
 #include "kernels/model/lm_type.cuh"
@@ -38,8 +37,6 @@ __global__ void __launch_bounds__(kWarps * 32) attention_kernel(
     float* sm_m = sm;
     float* sm_l = sm + kWarps * G;
     float* sm_acc = sm + 2 * kWarps * G;
-    pdl_launch_dependents();
-    pdl_wait();
     const int r = blockIdx.x, kvh = blockIdx.y, split = blockIdx.z, splits = gridDim.z;
     const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
     const float scale = 1.0f / sqrtf(static_cast<float>(D));
@@ -135,8 +132,6 @@ __global__ void __launch_bounds__(kWarps * 32) attention_kernel(
 // Grid (rows, NH), D threads (rounded to a warp): out = sum_s acc_s e^(m_s - M) / sum_s l_s e^(m_s - M).
 template <class T>
 __global__ void merge_splits_kernel(const float* __restrict__ work, int NH, int D, int splits, T* __restrict__ out) {
-    pdl_launch_dependents();
-    pdl_wait();
     const int r = blockIdx.x, h = blockIdx.y, d = threadIdx.x;
     if (d >= D) return;
     const float* wp = work + (static_cast<std::size_t>(r) * NH + h) * splits * (D + 2);
@@ -164,12 +159,12 @@ void launch(const float* q, const void* k, const void* v, const int* pages, cons
         CADMATE_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(shm)));
     const int splits = split.splits > 1 ? split.splits : 1;
     const dim3 grid(static_cast<unsigned>(rows), static_cast<unsigned>(NKV), static_cast<unsigned>(splits));
-    launch_pdl(kernel, grid, kWarps * 32, shm, s, q, static_cast<const T*>(k), static_cast<const T*>(v), pages, page_off,
-               len, page_size, NH, NKV, D, split.split_len, static_cast<T*>(out), split.work);
+    kernel<<<grid, kWarps * 32, shm, s>>>(q, static_cast<const T*>(k), static_cast<const T*>(v), pages, page_off, len,
+                                         page_size, NH, NKV, D, split.split_len, static_cast<T*>(out), split.work);
     CADMATE_CUDA_CHECK_LAUNCH("attention_kernel");
     if (splits > 1) {
         const dim3 mgrid(static_cast<unsigned>(rows), static_cast<unsigned>(NH));
-        launch_pdl(merge_splits_kernel<T>, mgrid, (D + 31) / 32 * 32, 0, s, split.work, NH, D, splits, static_cast<T*>(out));
+        merge_splits_kernel<T><<<mgrid, (D + 31) / 32 * 32, 0, s>>>(split.work, NH, D, splits, static_cast<T*>(out));
         CADMATE_CUDA_CHECK_LAUNCH("merge_splits_kernel");
     }
 }

@@ -22,7 +22,6 @@
 #include <string>
 
 #include "kernels/common/cuda_check.cuh"
-#include "kernels/common/pdl.cuh"
 #include "kernels/model/lm_attention_shared_mma.hpp"
 #include "kernels/model/lm_kernels.hpp"
 #include "kernels/model/lm_kv_load.cuh"
@@ -143,8 +142,6 @@ __global__ void __launch_bounds__(kWarps * 32, 4) shared_prefix_attention_kernel
     extern __shared__ float sm[];        // qs [32][D], ps [kWarps][8][kTile]
     float* qs = sm;
     float* ps_all = sm + kBlockSlots * D;
-    pdl_launch_dependents();
-    pdl_wait();
     const int b = blockIdx.x, kvh = blockIdx.y;
     const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
     const int* rows = block_rows + static_cast<std::size_t>(b) * RB;
@@ -217,8 +214,8 @@ void launch(const float* q, const void* k, const void* v, const int* pages, cons
     if (shm > 48 * 1024)
         CADMATE_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(shm)));
     const dim3 grid(static_cast<unsigned>(blocks), static_cast<unsigned>(NKV));
-    launch_pdl(kernel, grid, kWarps * 32, shm, s, q, static_cast<const T*>(k), static_cast<const T*>(v), pages, page_off,
-               len, page_size, NH, NKV, D, block_rows, block_prefix, static_cast<T*>(out));
+    kernel<<<grid, kWarps * 32, shm, s>>>(q, static_cast<const T*>(k), static_cast<const T*>(v), pages, page_off, len,
+                                         page_size, NH, NKV, D, block_rows, block_prefix, static_cast<T*>(out));
     CADMATE_CUDA_CHECK_LAUNCH("shared_prefix_attention_kernel");
 }
 

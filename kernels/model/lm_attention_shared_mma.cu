@@ -2,11 +2,11 @@
 // blocks, tables and result as the CUDA-core kernel in lm_attention_shared.cu (to bf16
 // rounding of q and of the probabilities, as FlashAttention does).
 //
-// Grid (blocks of the plan, NKV), 4 warps a block; the block's 32 query slots (slot s =
-// head kvh * G + s % G of row s / G) form two m-tiles of 16. Warp w works on m-tile w & 1
-// and on every other key tile (half h = w >> 1): it walks the block's shared prefix
-// [0, prefix) and then each row of its m-tile over the row's own positions [prefix, len),
-// in tiles of 16 keys, with that row's slots only. Per tile:
+// Grid (blocks of the plan, NKV, 2), 4 warps a CTA; the plan block's 32 query slots (slot
+// s = head kvh * G + s % G of row s / G) form two m-tiles of 16, one a CTA (z), so a prefix
+// is read once per m-tile (16 / G rows). Warp w takes every fourth key tile (w, w + 4, ..):
+// it walks the shared prefix [0, prefix) and then each row of the m-tile over the row's own
+// positions [prefix, len), in tiles of 16 keys, with that row's slots only. Per tile:
 //   K and V (16 positions x 128, bf16, through the row's pages) -> shared memory by
 //   cp.async, double-buffered (the next tile loads while this one computes);
 //   S = Q K^T: 8 k-steps x 2 n-tiles of mma.m16n8k16 (Q as bf16 A fragments held in
@@ -14,7 +14,7 @@
 //   online softmax on S's fragments (rows g and g + 8 of the lane's quad), log2 domain;
 //   O += P V: P (bf16) reused from S's fragments as the A operand, V by ldmatrix.trans,
 //   16 n-tiles of 8 dims.
-// The two warps of an m-tile then merge (m, l, O) through shared memory and write out.
+// The four warps then merge (m, l, O) through shared memory and warp 0 writes out.
 // mma fragment layouts (PTX ISA, m16n8k16 .bf16): lane = 4 g + t; A a0/a1/a2/a3 = (g, 2t..),
 // (g + 8, 2t..), (g, 2t + 8..), (g + 8, 2t + 8..); B b0/b1 = (k 2t.., n g), (k 2t + 8.., n g);
 // C c0 c1 / c2 c3 = (g, 2t, 2t + 1) / (g + 8, 2t, 2t + 1).
@@ -24,7 +24,6 @@
 #include <cstdint>
 
 #include "kernels/common/cuda_check.cuh"
-#include "kernels/common/pdl.cuh"
 #include "kernels/model/lm_attention_shared_mma.hpp"
 
 namespace cadmate::gpu {
@@ -36,7 +35,7 @@ constexpr int kKeys = 16;               // keys a tile
 constexpr int kRowBytes = kD * 2 + 16;  // a staged K / V row, padded: ldmatrix rows hit distinct banks
 constexpr int kStageBytes = 2 * kKeys * kRowBytes;  // K then V of one tile
 constexpr int kWarpBytes = 2 * kStageBytes;         // double-buffered
-constexpr int kSmemBytes = kWarps * kWarpBytes;     // 69,632 B; the final merge reuses it
+constexpr int kSmemBytes = kWarps * kWarpBytes;     // 69,632 B; the final merge reuses it (3 x 8,320 B)
 
 __device__ __forceinline__ unsigned pack_bf16(float lo, float hi) {
     const __nv_bfloat162 v = __floats2bfloat162_rn(lo, hi);
@@ -82,12 +81,12 @@ struct Walk {
     const int* pages;      // page table
     const int* page_off;
     const int* len;
-    int prefix, half, row_first, row_count;  // row_first: the m-tile's first row slot
+    int prefix, first_tile, row_first, row_count;  // row_first: the m-tile's first row slot
     // The current tile.
     int phase;  // -1: the prefix; else the row slot (of the m-tile) whose own positions
     int start, end;
     const int* rp;
-    int tile;   // index within the phase (this warp takes tiles half, half + 2, ...)
+    int tile;   // index within the phase (this warp takes tiles first_tile + kWarps j)
 
     __device__ bool next() {
         while (true) {
@@ -97,7 +96,7 @@ struct Walk {
             if (s < hi) {
                 start = s;
                 end = min(hi, s + kKeys);
-                tile += 2;
+                tile += kWarps;
                 return true;
             }
             // Next phase: the next row slot of the m-tile with a row.
@@ -106,7 +105,7 @@ struct Walk {
             } while (phase < row_count && rows[row_first + phase] < 0);
             if (phase >= row_count) return false;
             rp = pages + page_off[rows[row_first + phase]];
-            tile = half;
+            tile = first_tile;
         }
     }
 };
@@ -138,12 +137,13 @@ __global__ void __launch_bounds__(kWarps * 32) shared_prefix_attention_mma_kerne
     constexpr int RB = 32 / G;         // rows a block
     constexpr int kTileRows = 16 / G;  // rows an m-tile
     extern __shared__ __align__(16) char smem[];
-    pdl_launch_dependents();
-    pdl_wait();
-    const int b = blockIdx.x, kvh = blockIdx.y;
+    const int b = blockIdx.x, kvh = blockIdx.y, mt = blockIdx.z;
     const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5, g = lane >> 2, t = lane & 3;
-    const int mt = warp & 1, half = warp >> 1;
     const int* rows = block_rows + static_cast<std::size_t>(b) * RB;
+    bool tile_has_rows = false;
+#pragma unroll
+    for (int i = 0; i < kTileRows; ++i) tile_has_rows |= rows[mt * kTileRows + i] >= 0;
+    if (!tile_has_rows) return;  // the whole CTA: no slot of this m-tile has a row
     // The lane's two slot rows of the m-tile (g and g + 8) -> (row slot, head).
     const int s_lo = mt * 16 + g, s_hi = s_lo + 8;
     const int r_lo = rows[s_lo / G], r_hi = rows[s_hi / G];
@@ -174,12 +174,9 @@ __global__ void __launch_bounds__(kWarps * 32) shared_prefix_attention_mma_kerne
     const std::size_t kv_stride = static_cast<std::size_t>(NKV) * kD;
     char* my = smem + warp * kWarpBytes;
     // (A block has a row in slot 0: the plan fills blocks from the front.)
-    Walk w{rows, pages, page_off, len, block_prefix[b], half, mt * kTileRows, kTileRows,
-           -1, 0, 0, pages + page_off[rows[0]], half};
-    bool tile_has_rows = false;
-#pragma unroll
-    for (int i = 0; i < kTileRows; ++i) tile_has_rows |= rows[mt * kTileRows + i] >= 0;
-    bool have = tile_has_rows && w.next();  // an m-tile without rows only joins the merge
+    Walk w{rows, pages, page_off, len, block_prefix[b], warp, mt * kTileRows, kTileRows,
+           -1, 0, 0, pages + page_off[rows[0]], warp};
+    bool have = w.next();
     int cur = 0;
     int c_start = w.start, c_end = w.end, c_phase = w.phase;
     if (have) stage_tile(my, k_cache, v_cache, w.rp, page_size, kv_stride, kvh, w.start, w.end, lane);
@@ -271,11 +268,13 @@ __global__ void __launch_bounds__(kWarps * 32) shared_prefix_attention_mma_kerne
         l_lo += __shfl_xor_sync(0xffffffffu, l_lo, o2);
         l_hi += __shfl_xor_sync(0xffffffffu, l_hi, o2);
     }
-    // Merge the two halves of each m-tile: half 1 writes (m, l, O) to shared memory (the
-    // stages are free now), half 0 combines and writes the output.
+    // Merge the four warps' (m, l, O): warps 1-3 write theirs to shared memory (the stages
+    // are free now), warp 0 combines and writes the output.
     __syncthreads();
-    float* part = reinterpret_cast<float*>(smem) + mt * (16 * kD + 32);  // O [16][128], m [16], l [16]
-    if (half == 1) {
+    constexpr int kPart = 16 * kD + 32;  // O [16][128], m [16], l [16]
+    float* parts = reinterpret_cast<float*>(smem);
+    if (warp > 0) {
+        float* part = parts + (warp - 1) * kPart;
 #pragma unroll
         for (int n = 0; n < 16; ++n) {
             const int d = 8 * n + 2 * t;
@@ -288,28 +287,42 @@ __global__ void __launch_bounds__(kWarps * 32) shared_prefix_attention_mma_kerne
         }
     }
     __syncthreads();
-    if (half == 1) return;
-    const float m2_lo = part[16 * kD + g], m2_hi = part[16 * kD + g + 8];
-    const float l2_lo = part[16 * kD + 16 + g], l2_hi = part[16 * kD + 16 + g + 8];
-    const float M_lo = fmaxf(m_lo, m2_lo), M_hi = fmaxf(m_hi, m2_hi);
-    const float f1_lo = m_lo == -INFINITY ? 0.f : exp2f(m_lo - M_lo), f2_lo = m2_lo == -INFINITY ? 0.f : exp2f(m2_lo - M_lo);
-    const float f1_hi = m_hi == -INFINITY ? 0.f : exp2f(m_hi - M_hi), f2_hi = m2_hi == -INFINITY ? 0.f : exp2f(m2_hi - M_hi);
-    const float inv_lo = 1.f / (l_lo * f1_lo + l2_lo * f2_lo), inv_hi = 1.f / (l_hi * f1_hi + l2_hi * f2_hi);
+    if (warp > 0) return;
+    float M_lo = m_lo, M_hi = m_hi;
+#pragma unroll
+    for (int w2 = 0; w2 < kWarps - 1; ++w2) {
+        M_lo = fmaxf(M_lo, parts[w2 * kPart + 16 * kD + g]);
+        M_hi = fmaxf(M_hi, parts[w2 * kPart + 16 * kD + g + 8]);
+    }
+    // Weights of each warp's partial: e^(m_w - M) (0 for a warp that saw no key of the row).
+    float f_lo[kWarps], f_hi[kWarps];
+    f_lo[0] = m_lo == -INFINITY ? 0.f : exp2f(m_lo - M_lo);
+    f_hi[0] = m_hi == -INFINITY ? 0.f : exp2f(m_hi - M_hi);
+    float L_lo = l_lo * f_lo[0], L_hi = l_hi * f_hi[0];
+#pragma unroll
+    for (int w2 = 1; w2 < kWarps; ++w2) {
+        const float* part = parts + (w2 - 1) * kPart;
+        const float a = part[16 * kD + g], c = part[16 * kD + g + 8];
+        f_lo[w2] = a == -INFINITY ? 0.f : exp2f(a - M_lo);
+        f_hi[w2] = c == -INFINITY ? 0.f : exp2f(c - M_hi);
+        L_lo += part[16 * kD + 16 + g] * f_lo[w2];
+        L_hi += part[16 * kD + 16 + g + 8] * f_hi[w2];
+    }
+    const float inv_lo = 1.f / L_lo, inv_hi = 1.f / L_hi;
     __nv_bfloat16* out_lo = r_lo >= 0 ? out + (static_cast<std::size_t>(r_lo) * NH + kvh * G + s_lo % G) * kD : nullptr;
     __nv_bfloat16* out_hi = r_hi >= 0 ? out + (static_cast<std::size_t>(r_hi) * NH + kvh * G + s_hi % G) * kD : nullptr;
 #pragma unroll
     for (int n = 0; n < 16; ++n) {
         const int d = 8 * n + 2 * t;
-        if (out_lo) {
-            const float a = (o[n][0] * f1_lo + part[g * kD + d] * f2_lo) * inv_lo;
-            const float c = (o[n][1] * f1_lo + part[g * kD + d + 1] * f2_lo) * inv_lo;
-            *reinterpret_cast<__nv_bfloat162*>(out_lo + d) = __floats2bfloat162_rn(a, c);
+        float a0 = o[n][0] * f_lo[0], a1 = o[n][1] * f_lo[0], c0 = o[n][2] * f_hi[0], c1 = o[n][3] * f_hi[0];
+#pragma unroll
+        for (int w2 = 1; w2 < kWarps; ++w2) {
+            const float* part = parts + (w2 - 1) * kPart;
+            a0 += part[g * kD + d] * f_lo[w2], a1 += part[g * kD + d + 1] * f_lo[w2];
+            c0 += part[(g + 8) * kD + d] * f_hi[w2], c1 += part[(g + 8) * kD + d + 1] * f_hi[w2];
         }
-        if (out_hi) {
-            const float a = (o[n][2] * f1_hi + part[(g + 8) * kD + d] * f2_hi) * inv_hi;
-            const float c = (o[n][3] * f1_hi + part[(g + 8) * kD + d + 1] * f2_hi) * inv_hi;
-            *reinterpret_cast<__nv_bfloat162*>(out_hi + d) = __floats2bfloat162_rn(a, c);
-        }
+        if (out_lo) *reinterpret_cast<__nv_bfloat162*>(out_lo + d) = __floats2bfloat162_rn(a0 * inv_lo, a1 * inv_lo);
+        if (out_hi) *reinterpret_cast<__nv_bfloat162*>(out_hi + d) = __floats2bfloat162_rn(c0 * inv_hi, c1 * inv_hi);
     }
 }
 
@@ -319,10 +332,10 @@ void launch(const float* q, const void* k, const void* v, const int* pages, cons
             cudaStream_t s) {
     auto kernel = shared_prefix_attention_mma_kernel<G>;
     CADMATE_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, kSmemBytes));
-    const dim3 grid(static_cast<unsigned>(blocks), static_cast<unsigned>(NKV));
-    launch_pdl(kernel, grid, kWarps * 32, kSmemBytes, s, q, static_cast<const __nv_bfloat16*>(k),
-               static_cast<const __nv_bfloat16*>(v), pages, page_off, len, page_size, NH, NKV, block_rows, block_prefix,
-               static_cast<__nv_bfloat16*>(out));
+    const dim3 grid(static_cast<unsigned>(blocks), static_cast<unsigned>(NKV), 2);
+    kernel<<<grid, kWarps * 32, kSmemBytes, s>>>(q, static_cast<const __nv_bfloat16*>(k),
+                                                 static_cast<const __nv_bfloat16*>(v), pages, page_off, len, page_size, NH,
+                                                 NKV, block_rows, block_prefix, static_cast<__nv_bfloat16*>(out));
     CADMATE_CUDA_CHECK_LAUNCH("shared_prefix_attention_mma_kernel");
 }
 

@@ -1,13 +1,11 @@
 // Row-wise and element-wise kernels of the Qwen3 forward (see lm_kernels.hpp for shapes):
 // embedding gather, row overwrite/add (Qwen3-VL's image rows and DeepStack), RMSNorm,
 // SwiGLU, bias add, random/constant fills and fp32 -> T
-// conversion. One block per row for the row kernels; grid-stride loops elsewhere. The
-// forward's kernels (not the fills) may be launched as programmatic dependents (pdl.cuh).
+// conversion. One block per row for the row kernels; grid-stride loops elsewhere.
 #include <cstdint>
 
 #include "kernels/common/cuda_check.cuh"
 #include "kernels/common/launch_shape.cuh"
-#include "kernels/common/pdl.cuh"
 #include "kernels/model/lm_kernels.hpp"
 #include "kernels/model/lm_type.cuh"
 
@@ -18,8 +16,6 @@ constexpr int kRowThreads = 256;
 
 template <class T>
 __global__ void embed_kernel(const T* __restrict__ embed, const int* __restrict__ tokens, int H, float* __restrict__ h) {
-    pdl_launch_dependents();
-    pdl_wait();
     const int r = blockIdx.x;
     const T* src = embed + static_cast<std::size_t>(tokens[r]) * H;
     for (int i = threadIdx.x; i < H; i += blockDim.x) h[static_cast<std::size_t>(r) * H + i] = to_f32(src[i]);
@@ -29,8 +25,6 @@ template <class T>
 __global__ void rms_norm_kernel(const float* __restrict__ x, const int* __restrict__ rows_idx, int H,
                                 const float* __restrict__ w, float eps, T* __restrict__ y) {
     __shared__ float scratch[32];
-    pdl_launch_dependents();
-    pdl_wait();
     const int r = blockIdx.x;
     const float* xr = x + static_cast<std::size_t>(rows_idx ? rows_idx[r] : r) * H;
     float ss = 0.f;
@@ -43,8 +37,6 @@ __global__ void rms_norm_kernel(const float* __restrict__ x, const int* __restri
 
 template <class T>
 __global__ void swiglu_kernel(const float* __restrict__ gu, int rows, int I, T* __restrict__ out) {
-    pdl_launch_dependents();
-    pdl_wait();
     const std::size_t n = static_cast<std::size_t>(rows) * I;
     for (std::size_t k = blockIdx.x * std::size_t(blockDim.x) + threadIdx.x; k < n; k += std::size_t(gridDim.x) * blockDim.x) {
         const std::size_t r = k / I, i = k % I;
@@ -55,8 +47,6 @@ __global__ void swiglu_kernel(const float* __restrict__ gu, int rows, int I, T* 
 
 __global__ void set_rows_kernel(float* __restrict__ h, const int* __restrict__ rows_idx, const float* __restrict__ src,
                                 int H, bool add) {
-    pdl_launch_dependents();
-    pdl_wait();
     const int i = blockIdx.x;
     float* dst = h + static_cast<std::size_t>(rows_idx[i]) * H;
     const float* s = src + static_cast<std::size_t>(i) * H;
@@ -64,8 +54,6 @@ __global__ void set_rows_kernel(float* __restrict__ h, const int* __restrict__ r
 }
 
 __global__ void add_bias_kernel(float* __restrict__ h, const float* __restrict__ b, int rows, int H) {
-    pdl_launch_dependents();
-    pdl_wait();
     const std::size_t n = static_cast<std::size_t>(rows) * H;
     for (std::size_t k = blockIdx.x * std::size_t(blockDim.x) + threadIdx.x; k < n; k += std::size_t(gridDim.x) * blockDim.x)
         h[k] += b[k % H];
@@ -100,34 +88,34 @@ __global__ void convert_kernel(const float* src, T* dst, std::size_t n) {
 
 void lm_embed(const void* embed, LmType t, const int* tokens, int rows, int H, float* h, void* stream) {
     if (rows == 0) return;
-    CADMATE_LM_DISPATCH(t, launch_pdl(embed_kernel<T>, rows, kRowThreads, 0, as_stream(stream), static_cast<const T*>(embed), tokens, H, h));
+    CADMATE_LM_DISPATCH(t, embed_kernel<T><<<rows, kRowThreads, 0, as_stream(stream)>>>(static_cast<const T*>(embed), tokens, H, h));
     CADMATE_CUDA_CHECK_LAUNCH("embed_kernel");
 }
 
 void lm_rms_norm(const float* x, const int* rows_idx, int rows, int H, const float* w, float eps, void* y, LmType t,
                  void* stream) {
     if (rows == 0) return;
-    CADMATE_LM_DISPATCH(t, launch_pdl(rms_norm_kernel<T>, rows, kRowThreads, 0, as_stream(stream), x, rows_idx, H, w, eps, static_cast<T*>(y)));
+    CADMATE_LM_DISPATCH(t, rms_norm_kernel<T><<<rows, kRowThreads, 0, as_stream(stream)>>>(x, rows_idx, H, w, eps, static_cast<T*>(y)));
     CADMATE_CUDA_CHECK_LAUNCH("rms_norm_kernel");
 }
 
 void lm_swiglu(const float* gu, int rows, int I, void* out, LmType t, void* stream) {
     const std::size_t n = static_cast<std::size_t>(rows) * I;
     if (n == 0) return;
-    CADMATE_LM_DISPATCH(t, launch_pdl(swiglu_kernel<T>, grid_for(n, 256), 256, 0, as_stream(stream), gu, rows, I, static_cast<T*>(out)));
+    CADMATE_LM_DISPATCH(t, swiglu_kernel<T><<<grid_for(n, 256), 256, 0, as_stream(stream)>>>(gu, rows, I, static_cast<T*>(out)));
     CADMATE_CUDA_CHECK_LAUNCH("swiglu_kernel");
 }
 
 void lm_add_bias(float* h, const float* b, int rows, int H, void* stream) {
     const std::size_t n = static_cast<std::size_t>(rows) * H;
     if (n == 0) return;
-    launch_pdl(add_bias_kernel, grid_for(n, 256), 256, 0, as_stream(stream), h, b, rows, H);
+    add_bias_kernel<<<grid_for(n, 256), 256, 0, as_stream(stream)>>>(h, b, rows, H);
     CADMATE_CUDA_CHECK_LAUNCH("add_bias_kernel");
 }
 
 void lm_set_rows(float* h, const int* rows_idx, const float* src, int n, int H, bool add, void* stream) {
     if (n == 0) return;
-    launch_pdl(set_rows_kernel, static_cast<unsigned>(n), kRowThreads, 0, as_stream(stream), h, rows_idx, src, H, add);
+    set_rows_kernel<<<static_cast<unsigned>(n), kRowThreads, 0, as_stream(stream)>>>(h, rows_idx, src, H, add);
     CADMATE_CUDA_CHECK_LAUNCH("set_rows_kernel");
 }
 

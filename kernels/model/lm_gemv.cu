@@ -9,18 +9,14 @@
 // streaming hint (a weight is not reused within a step, so it should not evict activations
 // or KV from L2), kUnroll loads in flight before any is used; X (a few KB) comes through the
 // read-only cache; lane partial sums meet by shuffles. Rows whose length is not a multiple of
-// 16 bytes take the scalar path. Launched as a programmatic dependent (pdl.cuh), a warp
-// asks L2 for the start of its weight row (constant data) before it waits for the kernel
-// that writes X, so the first loads do not start cold.
+// 16 bytes take the scalar path.
 #include <cuda_bf16.h>
 
 #include <cstdint>
-#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
 #include "kernels/common/cuda_check.cuh"
-#include "kernels/common/pdl.cuh"
 #include "kernels/model/lm_kernels.hpp"
 #include "kernels/model/lm_type.cuh"
 
@@ -28,6 +24,7 @@ namespace cadmate::gpu {
 namespace {
 
 constexpr int kWarpsPerBlock = 8;
+constexpr int kUnroll = 4;
 
 // Sum over the 16 bytes w and x (8 bf16 or 4 fp32 each), fp32.
 __device__ __forceinline__ float dot16(const uint4& w, const uint4& x, const __nv_bfloat16*) {
@@ -51,22 +48,13 @@ __device__ __forceinline__ float dot16(const uint4& w, const uint4& x, const flo
     return s;
 }
 
-template <class T, int R, bool VEC, int kUnroll>
+template <class T, int R, bool VEC>
 __global__ void __launch_bounds__(kWarpsPerBlock * 32)
     gemv_kernel(const T* __restrict__ W, const T* __restrict__ X, int out, int in, float beta, float* __restrict__ Y) {
     const int lane = threadIdx.x & 31;
     const int o = blockIdx.x * kWarpsPerBlock + (threadIdx.x >> 5);
-    const T* wrow = W + static_cast<std::size_t>(o) * in;
-    pdl_launch_dependents();
-    if (o < out) {
-        // The first kUnroll 16-byte loads of each lane: 32 kUnroll 16 bytes of the row.
-        const char* first = reinterpret_cast<const char*>(wrow);
-        const std::size_t row_bytes = static_cast<std::size_t>(in) * sizeof(T);
-        for (std::size_t b = static_cast<std::size_t>(lane) * 128; b < row_bytes && b < 32u * kUnroll * 16; b += 32 * 128)
-            asm volatile("prefetch.global.L2 [%0];" ::"l"(first + b));
-    }
-    pdl_wait();
     if (o >= out) return;
+    const T* wrow = W + static_cast<std::size_t>(o) * in;
     float acc[R];
 #pragma unroll
     for (int r = 0; r < R; ++r) acc[r] = 0.f;
@@ -110,35 +98,18 @@ __global__ void __launch_bounds__(kWarpsPerBlock * 32)
     }
 }
 
-template <class T, int R, int U>
-void launch_u(const void* W, const void* X, int out, int in, float beta, float* Y, cudaStream_t s) {
+template <class T, int R>
+void launch(const void* W, const void* X, int out, int in, float beta, float* Y, cudaStream_t s) {
     const unsigned blocks = static_cast<unsigned>((out + kWarpsPerBlock - 1) / kWarpsPerBlock);
     const bool vec = (static_cast<std::size_t>(in) * sizeof(T)) % 16 == 0 &&
                      reinterpret_cast<std::uintptr_t>(W) % 16 == 0 && reinterpret_cast<std::uintptr_t>(X) % 16 == 0;
     if (vec)
-        launch_pdl(gemv_kernel<T, R, true, U>, blocks, kWarpsPerBlock * 32, 0, s, static_cast<const T*>(W),
-                   static_cast<const T*>(X), out, in, beta, Y);
+        gemv_kernel<T, R, true><<<blocks, kWarpsPerBlock * 32, 0, s>>>(static_cast<const T*>(W), static_cast<const T*>(X),
+                                                                       out, in, beta, Y);
     else
-        launch_pdl(gemv_kernel<T, R, false, U>, blocks, kWarpsPerBlock * 32, 0, s, static_cast<const T*>(W),
-                   static_cast<const T*>(X), out, in, beta, Y);
+        gemv_kernel<T, R, false><<<blocks, kWarpsPerBlock * 32, 0, s>>>(static_cast<const T*>(W),
+                                                                        static_cast<const T*>(X), out, in, beta, Y);
     CADMATE_CUDA_CHECK_LAUNCH("gemv_kernel");
-}
-
-int unroll_choice() {
-    static const int u = [] {
-        const char* e = std::getenv("CADMATE_GEMV_UNROLL");
-        return e ? std::atoi(e) : 4;
-    }();
-    return u;
-}
-
-template <class T, int R>
-void launch(const void* W, const void* X, int out, int in, float beta, float* Y, cudaStream_t s) {
-    switch (unroll_choice()) {
-        case 8: return launch_u<T, R, 8>(W, X, out, in, beta, Y, s);
-        case 16: return launch_u<T, R, 16>(W, X, out, in, beta, Y, s);
-        default: return launch_u<T, R, 4>(W, X, out, in, beta, Y, s);
-    }
 }
 
 }  // namespace

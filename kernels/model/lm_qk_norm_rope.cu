@@ -9,7 +9,6 @@
 // p = pos[r * pos_stride + axis[j]] (Qwen3-VL's interleaved MRoPE: axis[j] picks the t, h or
 // w position of frequency j) or pos[r * pos_stride] without an axis table (plain RoPE).
 #include "kernels/common/cuda_check.cuh"
-#include "kernels/common/pdl.cuh"
 #include "kernels/model/lm_kernels.hpp"
 #include "kernels/model/lm_type.cuh"
 
@@ -25,8 +24,6 @@ __global__ void qk_norm_rope_kernel(const float* __restrict__ qkv, const float* 
                                     float* __restrict__ q) {
     extern __shared__ float xs[];  // D normed values
     __shared__ float scratch[32];
-    pdl_launch_dependents();
-    pdl_wait();
     const int r = blockIdx.x, h = blockIdx.y, i = threadIdx.x;
     const bool is_q = h < NH;
     const std::size_t width = static_cast<std::size_t>(NH + 2 * NKV) * D;
@@ -67,7 +64,7 @@ void lm_qk_norm_rope(const float* qkv, const float* bias, int rows, int NH, int 
     const int threads = (D + 31) / 32 * 32;
     const dim3 grid(static_cast<unsigned>(rows), static_cast<unsigned>(NH + NKV));
     const std::size_t shm = static_cast<std::size_t>(D) * sizeof(float);
-    CADMATE_LM_DISPATCH(t, launch_pdl(qk_norm_rope_kernel<T>, grid, threads, shm, static_cast<cudaStream_t>(stream),
+    CADMATE_LM_DISPATCH(t, qk_norm_rope_kernel<T><<<grid, threads, shm, static_cast<cudaStream_t>(stream)>>>(
                                qkv, bias, NH, NKV, D, qn, kn, eps, pos, pos_stride, axis, inv_freq, slot, static_cast<T*>(k_cache),
                                static_cast<T*>(v_cache), q));
     CADMATE_CUDA_CHECK_LAUNCH("qk_norm_rope_kernel");

@@ -19,7 +19,6 @@
 #include "kernels/common/cuda_check.cuh"
 #include "kernels/common/device_buffer.hpp"
 #include "kernels/common/kind_timer.cuh"
-#include "kernels/common/pdl.cuh"
 #include "kernels/model/lm_upload.hpp"
 #include "model/common/model_error.hpp"
 #include "model/qwen3/kernels.hpp"
@@ -223,7 +222,6 @@ struct Qwen3Gpu::Impl {
         const int *d_tok = d, *d_pos = d + R, *d_slot = d + (1 + P) * R, *d_off = d + (2 + P) * R,
                   *d_len = d + (3 + P) * R, *d_out = d + (4 + P) * R, *d_pages = d_out + O, *d_emb_rows = d_pages + n_pages;
         const int n_emb = static_cast<int>(emb.rows.size());
-        const PdlScope pdl(opt.pdl);  // our kernels overlap their launch with the one before (not cuBLAS's)
         const int* d_block_rows = d_emb_rows + n_emb;  // the shared-prefix plan, when shared_blocks > 0
         const int rows_per_block = lm_shared_attention_rows_per_block(NH, NKV);
         const float eps = static_cast<float>(c.rms_norm_eps);
@@ -499,12 +497,6 @@ void Qwen3Gpu::set_decode_path(int gemv_max_rows, bool graphs) {
     impl_->opt.graphs = graphs;
 }
 void Qwen3Gpu::set_shared_prefix(bool on) { impl_->opt.shared_prefix = on; }
-void Qwen3Gpu::set_pdl(bool on) {
-    if (impl_->opt.pdl == on) return;
-    impl_->opt.pdl = on;
-    for (auto& [key, cap] : impl_->graphs) cudaGraphExecDestroy(cap.exec);
-    impl_->graphs.clear();
-}
 void Qwen3Gpu::set_profiling(bool on) {
     impl_->profiling = on;
     if (on) impl_->prof = Profile{};

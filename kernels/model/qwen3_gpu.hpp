@@ -25,7 +25,6 @@ struct Qwen3GpuOptions {
     int gemv_max_rows = kLmGemvMaxRows;  // chunks of at most this many rows use lm_gemv, not cuBLAS (0: never)
     bool graphs = true;       // replay a captured CUDA graph for chunks that use lm_gemv (decode steps)
     bool shared_prefix = true;  // larger chunks: read prompt pages shared by forked rows once (lm_attention_shared)
-    bool pdl = true;          // launch the forward's kernels as programmatic dependents (kernels/common/pdl.cuh)
     int shared_prefix_min_blocks = 0;  // ... when the plan has this many blocks x kv heads (0: the GPU's SM count)
 };
 
@@ -69,8 +68,7 @@ public:
     std::size_t weight_bytes() const;  // bytes of every weight tensor read by one forward
     // Switches the small-chunk path at run time (benchmarks compare it with cuBLAS launches).
     void set_decode_path(int gemv_max_rows, bool graphs);
-    void set_shared_prefix(bool on);
-    void set_pdl(bool on);  // Qwen3GpuOptions::pdl at run time (drops the captured graphs)  // Qwen3GpuOptions::shared_prefix at run time (benchmarks compare both)
+    void set_shared_prefix(bool on);  // Qwen3GpuOptions::shared_prefix at run time (benchmarks compare both)
     // GPU time by kind of work, summed over the chunks run while profiling is on (events
     // between kernel groups; graphs are not used meanwhile, so the split is of plain launches).
     struct Profile {
