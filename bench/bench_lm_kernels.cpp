@@ -6,8 +6,10 @@
 //     D 128: lm_attention (every row reads its pages) and lm_attention_shared (the plan's
 //     blocks read a prompt's pages once) on tensor cores and on CUDA cores, with the max
 //     difference of the tensor-core result to lm_attention's;
-//   - lm_gemv at batch 1 for the layer's four weight shapes (qkv, o, gate|up, down): time
-//     and bytes / s (the weights are read once).
+//   - batch-1 decode attention over the first row's positions, split as the decode path
+//     splits it and unsplit;
+//   - lm_gemv at batch 1 for the layer's four weight shapes (qkv, o, gate|up, down), and
+//     gate|up fused with SwiGLU (lm_gemv_swiglu): time and bytes / s (weights read once).
 // JSON on stdout. Usage: bench_lm_kernels [--prompts 64] [--samples 8] [--prompt 128] [--own 128] [--reps 20]
 #include <cmath>
 #include <cstdio>
@@ -145,6 +147,23 @@ int main(int argc, char** argv) {
     const double kv_row = 2.0 * KD * 2;  // key + value of one position, bf16
     const double unique_bytes = (static_cast<double>(prompts) * prompt + (positions - static_cast<double>(R) * prompt)) * kv_row;
 
+    // Batch-1 decode attention: the first row alone (its len[0] positions), split as the
+    // decode path splits it (lm_attention_split), and unsplit.
+    const int sms = gpu::cuda_device_props(0).sm_count;
+    DeviceBuffer work(gpu::lm_attention_work_floats(1, NH, D, 256) * 4);
+    const gpu::LmAttentionSplit sp =
+        gpu::lm_attention_split(1, NKV, len[0], sms, work.as<float>(), work.bytes() / 4, NH, D);
+    const double b1_split_ms = time_ms([&] {
+        gpu::lm_attention(q.as<float>(), kc.data(), vc.data(), t, dp.as<int>(), doff.as<int>(), dlen.as<int>(), page, 1,
+                          NH, NKV, D, out_a.data(), nullptr, sp);
+    });
+    const double b1_plain_ms = time_ms([&] {
+        gpu::lm_attention(q.as<float>(), kc.data(), vc.data(), t, dp.as<int>(), doff.as<int>(), dlen.as<int>(), page, 1,
+                          NH, NKV, D, out_a.data(), nullptr);
+    });
+    std::fprintf(stderr, "bench_lm_kernels: batch-1 attention over %d positions: %.2f us in %d splits of %d, %.2f us unsplit\n",
+                 len[0], b1_split_ms * 1e3, sp.splits, sp.split_len, b1_plain_ms * 1e3);
+
     // GEMV at batch 1.
     struct Shape {
         const char* name;
@@ -162,6 +181,15 @@ int main(int argc, char** argv) {
         std::snprintf(buf, sizeof buf, "%s\"%s\": {\"ms\": %.5f, \"GBps\": %.1f}", gemv_json.empty() ? "" : ", ", s.name, ms,
                       wn * 2 / (ms * 1e-3) / 1e9);
         gemv_json += buf;
+        if (std::string(s.name) == "gate_up") {  // and fused with SwiGLU (what the decode path runs)
+            DeviceBuffer act(static_cast<std::size_t>(I) * 2);
+            const double fms = time_ms([&] { gpu::lm_gemv_swiglu(w.data(), x.data(), t, 1, I, s.in, act.data(), nullptr); });
+            std::snprintf(buf, sizeof buf, ", \"gate_up_swiglu\": {\"ms\": %.5f, \"GBps\": %.1f}", fms,
+                          wn * 2 / (fms * 1e-3) / 1e9);
+            gemv_json += buf;
+            std::fprintf(stderr, "bench_lm_kernels: gemv gate_up + SwiGLU fused: %.2f us, %.0f GB/s\n", fms * 1e3,
+                         wn * 2 / (fms * 1e-3) / 1e9);
+        }
         std::fprintf(stderr, "bench_lm_kernels: gemv %s %d x %d: %.2f us, %.0f GB/s\n", s.name, s.out, s.in, ms * 1e3,
                      wn * 2 / (ms * 1e-3) / 1e9);
     }
@@ -175,10 +203,11 @@ int main(int argc, char** argv) {
                 "\"attention_us\": %.2f, \"attention_shared_us\": %.2f, \"attention_shared_cuda_cores_us\": %.2f, "
                 "\"shared_speedup\": %.3f, "
                 "\"shared_max_abs_diff\": %.4g, \"distinct_kv_MB\": %.2f, \"shared_GBps_of_distinct\": %.1f, "
+                "\"batch1_attention_us\": %.2f, \"batch1_attention_splits\": %d, \"batch1_attention_unsplit_us\": %.2f, "
                 "\"gemv\": {%s}}\n",
                 gpu::cuda_device_props(0).name.c_str(), R, prompt, own, plain_ms * 1e3, shared_ms * 1e3,
                 shared_cc_ms * 1e3, plain_ms / shared_ms, max_diff, unique_bytes / 1e6, unique_bytes / (shared_ms * 1e-3) / 1e9,
-                gemv_json.c_str());
+                b1_split_ms * 1e3, sp.splits, b1_plain_ms * 1e3, gemv_json.c_str());
     return 0;
 #endif
 }

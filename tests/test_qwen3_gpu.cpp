@@ -213,12 +213,14 @@ TEST(Qwen3GpuKernels, PagedAttentionMatchesBruteForce) {
     // or a short context does not; a small workspace doubles the chunk length instead.
     float dummy = 0;
     const std::size_t big = std::size_t(1) << 30;
-    const auto a = gpu::lm_attention_split(1, 8, 256, 132, &dummy, big, 32, 128);
-    EXPECT_EQ(a.splits, 4);
-    EXPECT_EQ(a.split_len, 64);
-    EXPECT_EQ(gpu::lm_attention_split(1, 8, 257, 132, &dummy, big, 32, 128).splits, 8);
+    const int C = gpu::kLmAttentionSplitChunk;
+    const auto a = gpu::lm_attention_split(1, 8, 16 * C, 132, &dummy, big, 32, 128);
+    EXPECT_EQ(a.splits, 16);
+    EXPECT_EQ(a.split_len, C);
+    EXPECT_EQ(gpu::lm_attention_split(1, 8, 16 * C + 1, 132, &dummy, big, 32, 128).splits, 32);
     EXPECT_EQ(gpu::lm_attention_split(64, 8, 4096, 132, &dummy, big, 32, 128).splits, 1);
-    EXPECT_EQ(gpu::lm_attention_split(1, 8, 64, 132, &dummy, big, 32, 128).splits, 1);
+    EXPECT_EQ(gpu::lm_attention_split(1, 8, C, 132, &dummy, big, 32, 128).splits, 1);
+    EXPECT_EQ(gpu::lm_attention_split(1, 8, C + 1, 132, &dummy, big, 32, 128).splits, 2);
     const auto c = gpu::lm_attention_split(1, 8, 4096, 132, &dummy, gpu::lm_attention_work_floats(1, 32, 128, 16), 32, 128);
     EXPECT_EQ(c.splits, 16);
     EXPECT_EQ(c.split_len, 256);
@@ -339,6 +341,41 @@ TEST(Qwen3GpuKernels, GemvMatchesCpuLinear) {
                         }
                 }
     EXPECT_THROW(gpu::lm_gemv(nullptr, nullptr, LmType::f32, 9, 4, 4, 0.0f, nullptr, nullptr), std::runtime_error);
+#endif
+}
+
+TEST(Qwen3GpuKernels, GemvSwigluIsGemvThenSwiglu) {
+    REQUIRE_GPU();
+#if CADMATE_HAVE_CUDA
+    // The decode path's fused gate|up + SwiGLU against the two kernels it replaces (bit for
+    // bit: same dot products, same expression) and against the CPU's linear + swiglu; vector
+    // and scalar paths, every decode row count.
+    for (const LmType t : {LmType::f32, LmType::bf16})
+        for (const auto& [I, in] : {std::pair{37, 64}, std::pair{300, 4096}, std::pair{5, 100}})
+            for (const int rows : {1, 3, 8}) {
+                auto w = randn(std::size_t(2 * I) * in, 21, 0.05f), x = randn(std::size_t(rows) * in, 22);
+                if (t == LmType::bf16)
+                    for (auto* v : {&w, &x})
+                        for (float& e : *v) e = bf16_round(e);
+                DeviceBuffer dw = upload_typed(w, t), dx = upload_typed(x, t), dgu(std::size_t(rows) * 2 * I * 4),
+                             dref(std::size_t(rows) * I * 4), dact(std::size_t(rows) * I * 4);
+                gpu::lm_gemv(dw.data(), dx.data(), t, rows, 2 * I, in, 0.0f, dgu.as<float>(), nullptr);
+                gpu::lm_swiglu(dgu.as<float>(), rows, I, dref.data(), t, nullptr);
+                gpu::lm_gemv_swiglu(dw.data(), dx.data(), t, rows, I, in, dact.data(), nullptr);
+                const auto got = download_typed(dact, std::size_t(rows) * I, t),
+                           ref = download_typed(dref, std::size_t(rows) * I, t);
+                ASSERT_EQ(got, ref) << "bf16 " << (t == LmType::bf16) << " " << I << "x" << in << " rows " << rows;
+                std::vector<float> gu(std::size_t(rows) * 2 * I);
+                model::cpu::linear(x.data(), rows, in, w.data(), 2 * I, nullptr, gu.data());
+                for (int r = 0; r < rows; ++r) {
+                    std::vector<float> a(gu.begin() + r * 2 * I, gu.begin() + r * 2 * I + I),
+                        b(gu.begin() + r * 2 * I + I, gu.begin() + (r + 1) * 2 * I);
+                    model::cpu::swiglu(a.data(), b.data(), a.size());
+                    for (int i = 0; i < I; ++i)
+                        ASSERT_NEAR(got[std::size_t(r) * I + i], a[i], (t == LmType::f32 ? 1e-4 : 1e-2) * (1 + std::abs(a[i])));
+                }
+            }
+    EXPECT_THROW(gpu::lm_gemv_swiglu(nullptr, nullptr, LmType::f32, 9, 4, 4, nullptr, nullptr), std::runtime_error);
 #endif
 }
 
@@ -701,7 +738,7 @@ TEST(Qwen3Gpu, Bf16StaysNearFp32) {
 TEST(Qwen3Gpu, GraphsAndGemvGiveTheCublasLogits) {
     REQUIRE_GPU();
 #if CADMATE_HAVE_CUDA
-    // The decode path (lm_gemv, split attention past 64 positions, replayed graphs) against the
+    // The decode path (lm_gemv, split attention past 16 positions, replayed graphs) against the
     // plain path (cuBLAS, one block per row and kv head, launches one by one) on the same
     // steps: a 70-token prompt, three forks, 64 batched decode steps of three rows (so the
     // graphs are captured, replayed, and re-captured when the attention split doubles).

@@ -185,16 +185,17 @@ void by_epl(int epl, const float* q, const void* k, const void* v, const int* pa
 LmAttentionSplit lm_attention_split(int rows, int NKV, int max_len, int sm_count, float* work, std::size_t work_floats,
                                     int NH, int D) {
     LmAttentionSplit sp;
-    // Enough blocks for two per SM; below that, cut each row's positions into chunks of 64
-    // (a multiple of the 4 warps x 4 unrolled positions), their count a power of two so one
-    // captured graph serves a range of lengths; when the workspace holds fewer splits, the
-    // chunks double instead.
+    // Enough blocks for two per SM; below that, cut each row's positions into chunks of
+    // kLmAttentionSplitChunk = 16 (the 4 warps x 4 unrolled positions: each warp one round of
+    // loads, since a decode step's attention is a chain of memory latencies, not bandwidth),
+    // their count a power of two so one captured graph serves a range of lengths; when the
+    // workspace holds fewer splits, the chunks double instead.
     const long blocks = static_cast<long>(rows) * NKV;
-    if (rows <= 0 || blocks >= 2L * sm_count || max_len <= 64 || work == nullptr) return sp;
+    if (rows <= 0 || blocks >= 2L * sm_count || max_len <= kLmAttentionSplitChunk || work == nullptr) return sp;
     const std::size_t per_split = lm_attention_work_floats(rows, NH, D, 1);
     const std::size_t max_splits = per_split ? work_floats / per_split : 0;
     if (max_splits < 2) return sp;
-    int splits = 1, split_len = 64;
+    int splits = 1, split_len = kLmAttentionSplitChunk;
     while (static_cast<long>(splits) * split_len < max_len) splits *= 2;
     while (static_cast<std::size_t>(splits) > max_splits) {
         splits /= 2;

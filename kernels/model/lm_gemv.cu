@@ -48,14 +48,10 @@ __device__ __forceinline__ float dot16(const uint4& w, const uint4& x, const flo
     return s;
 }
 
+// acc[r] = this lane's share of sum_i X[r, i] wrow[i] (the warp's lanes sum them).
 template <class T, int R, bool VEC>
-__global__ void __launch_bounds__(kWarpsPerBlock * 32)
-    gemv_kernel(const T* __restrict__ W, const T* __restrict__ X, int out, int in, float beta, float* __restrict__ Y) {
-    const int lane = threadIdx.x & 31;
-    const int o = blockIdx.x * kWarpsPerBlock + (threadIdx.x >> 5);
-    if (o >= out) return;
-    const T* wrow = W + static_cast<std::size_t>(o) * in;
-    float acc[R];
+__device__ __forceinline__ void row_dot(const T* __restrict__ wrow, const T* __restrict__ X, int in, int lane,
+                                        float (&acc)[R]) {
 #pragma unroll
     for (int r = 0; r < R; ++r) acc[r] = 0.f;
     int done = 0;
@@ -87,22 +83,55 @@ __global__ void __launch_bounds__(kWarpsPerBlock * 32)
         for (int r = 0; r < R; ++r) acc[r] = fmaf(w, to_f32(X[static_cast<std::size_t>(r) * in + i]), acc[r]);
     }
 #pragma unroll
-    for (int r = 0; r < R; ++r) {
-        float v = acc[r];
+    for (int r = 0; r < R; ++r)
 #pragma unroll
-        for (int off = 16; off > 0; off >>= 1) v += __shfl_xor_sync(0xffffffffu, v, off);
-        if (lane == 0) {
+        for (int off = 16; off > 0; off >>= 1) acc[r] += __shfl_xor_sync(0xffffffffu, acc[r], off);
+}
+
+template <class T, int R, bool VEC>
+__global__ void __launch_bounds__(kWarpsPerBlock * 32)
+    gemv_kernel(const T* __restrict__ W, const T* __restrict__ X, int out, int in, float beta, float* __restrict__ Y) {
+    const int lane = threadIdx.x & 31;
+    const int o = blockIdx.x * kWarpsPerBlock + (threadIdx.x >> 5);
+    if (o >= out) return;
+    float acc[R];
+    row_dot<T, R, VEC>(W + static_cast<std::size_t>(o) * in, X, in, lane, acc);
+    if (lane == 0)
+#pragma unroll
+        for (int r = 0; r < R; ++r) {
             float* y = Y + static_cast<std::size_t>(r) * out + o;
-            *y = beta != 0.f ? v + beta * *y : v;
+            *y = beta != 0.f ? acc[r] + beta * *y : acc[r];
         }
-    }
+}
+
+// act[r, i] = T(silu(g) u) for g = X[r] . W[i], u = X[r] . W[I + i]: the gate|up product and
+// SwiGLU in one pass (a warp per i, both weight rows), the same arithmetic as lm_gemv then
+// lm_swiglu (lm_elementwise.cu), without the fp32 [rows, 2I] round trip and one launch.
+template <class T, int R, bool VEC>
+__global__ void __launch_bounds__(kWarpsPerBlock * 32)
+    gemv_swiglu_kernel(const T* __restrict__ W, const T* __restrict__ X, int I, int in, T* __restrict__ act) {
+    const int lane = threadIdx.x & 31;
+    const int i = blockIdx.x * kWarpsPerBlock + (threadIdx.x >> 5);
+    if (i >= I) return;
+    float g[R], u[R];
+    row_dot<T, R, VEC>(W + static_cast<std::size_t>(i) * in, X, in, lane, g);
+    row_dot<T, R, VEC>(W + (static_cast<std::size_t>(I) + i) * in, X, in, lane, u);
+    if (lane == 0)
+#pragma unroll
+        for (int r = 0; r < R; ++r)
+            act[static_cast<std::size_t>(r) * I + i] = from_f32<T>(g[r] / (1.0f + expf(-g[r])) * u[r]);
+}
+
+template <class T>
+bool vector_path(const void* W, const void* X, int in) {
+    return (static_cast<std::size_t>(in) * sizeof(T)) % 16 == 0 && reinterpret_cast<std::uintptr_t>(W) % 16 == 0 &&
+           reinterpret_cast<std::uintptr_t>(X) % 16 == 0;
 }
 
 template <class T, int R>
 void launch(const void* W, const void* X, int out, int in, float beta, float* Y, cudaStream_t s) {
     const unsigned blocks = static_cast<unsigned>((out + kWarpsPerBlock - 1) / kWarpsPerBlock);
-    const bool vec = (static_cast<std::size_t>(in) * sizeof(T)) % 16 == 0 &&
-                     reinterpret_cast<std::uintptr_t>(W) % 16 == 0 && reinterpret_cast<std::uintptr_t>(X) % 16 == 0;
+    const bool vec = vector_path<T>(W, X, in);
     if (vec)
         gemv_kernel<T, R, true><<<blocks, kWarpsPerBlock * 32, 0, s>>>(static_cast<const T*>(W), static_cast<const T*>(X),
                                                                        out, in, beta, Y);
@@ -112,7 +141,39 @@ void launch(const void* W, const void* X, int out, int in, float beta, float* Y,
     CADMATE_CUDA_CHECK_LAUNCH("gemv_kernel");
 }
 
+template <class T, int R>
+void launch_swiglu(const void* W, const void* X, int I, int in, void* act, cudaStream_t s) {
+    const unsigned blocks = static_cast<unsigned>((I + kWarpsPerBlock - 1) / kWarpsPerBlock);
+    if (vector_path<T>(W, X, in))
+        gemv_swiglu_kernel<T, R, true><<<blocks, kWarpsPerBlock * 32, 0, s>>>(
+            static_cast<const T*>(W), static_cast<const T*>(X), I, in, static_cast<T*>(act));
+    else
+        gemv_swiglu_kernel<T, R, false><<<blocks, kWarpsPerBlock * 32, 0, s>>>(
+            static_cast<const T*>(W), static_cast<const T*>(X), I, in, static_cast<T*>(act));
+    CADMATE_CUDA_CHECK_LAUNCH("gemv_swiglu_kernel");
+}
+
 }  // namespace
+
+void lm_gemv_swiglu(const void* W, const void* X, LmType t, int rows, int I, int in, void* act, void* stream) {
+    if (rows == 0 || I == 0) return;
+    if (rows < 0 || rows > kLmGemvMaxRows || I < 0 || in < 0)
+        throw std::runtime_error("lm_gemv_swiglu: rows must be in [1, " + std::to_string(kLmGemvMaxRows) + "], got " +
+                                 std::to_string(rows));
+    const cudaStream_t s = static_cast<cudaStream_t>(stream);
+    CADMATE_LM_DISPATCH(t, {
+        switch (rows) {
+            case 1: launch_swiglu<T, 1>(W, X, I, in, act, s); break;
+            case 2: launch_swiglu<T, 2>(W, X, I, in, act, s); break;
+            case 3: launch_swiglu<T, 3>(W, X, I, in, act, s); break;
+            case 4: launch_swiglu<T, 4>(W, X, I, in, act, s); break;
+            case 5: launch_swiglu<T, 5>(W, X, I, in, act, s); break;
+            case 6: launch_swiglu<T, 6>(W, X, I, in, act, s); break;
+            case 7: launch_swiglu<T, 7>(W, X, I, in, act, s); break;
+            default: launch_swiglu<T, 8>(W, X, I, in, act, s); break;
+        }
+    });
+}
 
 void lm_gemv(const void* W, const void* X, LmType t, int rows, int out, int in, float beta, float* Y, void* stream) {
     if (rows == 0 || out == 0) return;

@@ -38,14 +38,15 @@ void lm_set_rows(float* h, const int* rows_idx, const float* src, int n, int H, 
 // How lm_attention spreads a row's positions over blocks: splits = 1 is one block per
 // (row, kv head); splits > 1 cuts positions into chunks of split_len (blocks past a row's
 // length do nothing) with partial results in work (lm_attention_work_floats floats).
+constexpr int kLmAttentionSplitChunk = 16;
 struct LmAttentionSplit {
     int splits = 1;
     int split_len = 0;
     float* work = nullptr;
 };
 // The split for a step of `rows` rows whose longest row has max_len positions on a GPU of
-// sm_count SMs: one split when rows x NKV blocks already fill the GPU, else chunks of 64
-// positions, their count rounded up to a power of two (so one captured graph serves a range
+// sm_count SMs: one split when rows x NKV blocks already fill the GPU, else chunks of
+// kLmAttentionSplitChunk positions, their count rounded up to a power of two (so one captured graph serves a range
 // of lengths); when `work` (work_floats floats) holds fewer splits, the chunks double.
 LmAttentionSplit lm_attention_split(int rows, int NKV, int max_len, int sm_count, float* work, std::size_t work_floats,
                                     int NH, int D);
@@ -78,6 +79,9 @@ void lm_attention_shared(const float* q, const void* k_cache, const void* v_cach
 // Y [rows, out] fp32, fp32 accumulation (the CPU twin is model/qwen3/kernels.hpp linear()).
 void lm_gemv(const void* W, const void* X, LmType t, int rows, int out, int in, float beta, float* Y, void* stream);
 constexpr int kLmGemvMaxRows = 8;
+// act[r, i] = T(silu(g) u), g = X[r] . W[i], u = X[r] . W[I + i], for the gate|up weights W
+// [2I, in]: lm_gemv into [rows, 2I] then lm_swiglu, in one kernel (the same values bit for bit).
+void lm_gemv_swiglu(const void* W, const void* X, LmType t, int rows, int I, int in, void* act, void* stream);
 
 // out[r, i] = T(silu(gu[r, i]) * gu[r, I + i]) for gate|up rows gu [rows, 2I] fp32.
 void lm_swiglu(const float* gu, int rows, int I, void* out, LmType t, void* stream);

@@ -252,10 +252,15 @@ struct Qwen3Gpu::Impl {
             if (L.o_bias.bytes()) lm_add_bias(h.as<float>(), L.o_bias.as<float>(), R, H, stream);
             lm_rms_norm(h.as<float>(), nullptr, R, H, L.post_norm.as<float>(), eps, xn.data(), opt.dtype, stream);
             mark(kOther);
-            gemm(L.gu.data(), xn.data(), gu.as<float>(), 2 * I, R, H, 0.0f);
-            mark(kGemm);
-            lm_swiglu(gu.as<float>(), R, I, act.data(), opt.dtype, stream);
-            mark(kOther);
+            if (R <= opt.gemv_max_rows && R <= kLmGemvMaxRows) {  // decode: gate|up and SwiGLU in one pass
+                lm_gemv_swiglu(L.gu.data(), xn.data(), opt.dtype, R, I, H, act.data(), stream);
+                mark(kGemm);
+            } else {
+                gemm(L.gu.data(), xn.data(), gu.as<float>(), 2 * I, R, H, 0.0f);
+                mark(kGemm);
+                lm_swiglu(gu.as<float>(), R, I, act.data(), opt.dtype, stream);
+                mark(kOther);
+            }
             gemm(L.down.data(), act.data(), h.as<float>(), H, R, I, 1.0f);
             mark(kGemm);
             if (l < emb.layers)  // DeepStack: the image rows get layer l's visual features
@@ -397,9 +402,9 @@ std::unique_ptr<Qwen3Gpu::Impl> new_impl(const model::Qwen3Config& c, const Qwen
     int dev = 0;
     CADMATE_CUDA_CHECK(cudaGetDevice(&dev));
     CADMATE_CUDA_CHECK(cudaDeviceGetAttribute(&m->sm_count, cudaDevAttrMultiProcessorCount, dev));
-    // Split attention partials for up to 64 splits of the small chunks (4,096 positions at
-    // 64 a split; longer rows take longer splits).
-    m->attn_work = DeviceBuffer(lm_attention_work_floats(kLmGemvMaxRows, c.num_attention_heads, c.head_dim, 64) * 4);
+    // Split attention partials for up to 256 splits of the small chunks (4,096 positions at
+    // 16 a split; longer rows take longer splits).
+    m->attn_work = DeviceBuffer(lm_attention_work_floats(kLmGemvMaxRows, c.num_attention_heads, c.head_dim, 256) * 4);
     const std::vector<float> inv = model::cpu::rope_inv_freq(c.head_dim, c.rope_theta);
     m->inv_freq = DeviceBuffer::from(inv);
     if (!c.mrope_section.empty()) {  // Qwen3-VL's text model: interleaved MRoPE
