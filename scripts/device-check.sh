@@ -6,7 +6,7 @@
 #   scripts/device-check.sh all                 # = env tests sanitize bench eval
 #   scripts/device-check.sh tests bench         # any list of stages, in that order
 #   stages: env tests sanitize bench eval sweep reward (= all), cputests (the whole suite; not in all),
-#   model (issue 8: bench_qwen3_gpu + transformers' generate; LM_SHAPE/LM_PROMPT/LM_NEW/LM_PROMPTS/
+#   model (issue 8: bench_lm_kernels, bench_qwen3_gpu + transformers' generate; LM_SHAPE/LM_PROMPT/LM_NEW/LM_PROMPTS/
 #   LM_SAMPLES, LM_TIMEOUT/HF_TIMEOUT), vision (issue 11: bench_vision_gpu, VIS_TIMEOUT), benchgpu (issue 6: `cadmate bench` GPU and 16-core rows),
 #   throughput (issue 5: 4096-rollout reward bench on the GPU, reuse on/off, and the CPU; TP_*),
 #   rollout4b (issue 11: vision-mode `cadmate rollout` at Qwen3-VL-4B's shape, random weights;
@@ -68,7 +68,7 @@ GPU_FILTER="${GPU_FILTER:-*Gpu*:*Cuda*:-*Cli*}"
 # Tests that read fixtures from the tree find them here, not at the build machine's path.
 export CADMATE_SOURCE_DIR="$PWD"
 # The sanitizers run the small GPU tests: racecheck is far too slow for the big batch.
-SAN_FILTER="${SAN_FILTER:-ChamferGpu.SmallBatchForTheSanitizers:ChamferGpu.ManySmallPairsAndAnInvalidBatch:CudaDevice*:GpuSweep.PoseIntegration*:GpuSweep.EmptyBatches*:GpuSweep.GeometryCache*:GpuSweep.ChunkCertificatesMatchTheCpuTwin:Qwen3GpuKernels.*:Qwen3Gpu.ForksOf*:VisionGpuKernels.*:Qwen3Gpu.GraphsAndGemv*}"
+SAN_FILTER="${SAN_FILTER:-ChamferGpu.SmallBatchForTheSanitizers:ChamferGpu.ManySmallPairsAndAnInvalidBatch:CudaDevice*:GpuSweep.PoseIntegration*:GpuSweep.EmptyBatches*:GpuSweep.GeometryCache*:GpuSweep.ChunkCertificatesMatchTheCpuTwin:Qwen3GpuKernels.*:Qwen3Gpu.ForksOf*:Qwen3Gpu.ForkedSamples*:VisionGpuKernels.*:Qwen3Gpu.GraphsAndGemv*}"
 
 stage_env() {
   say "commit $(cat "$D/COMMIT" 2>/dev/null) (dirty files at bundling: $(wc -l < "$D/DIRTY" 2>/dev/null))"
@@ -136,6 +136,11 @@ PY
 stage_model() {
   local J="$OUT/model.jsonl" args="--prompt ${LM_PROMPT:-128} --new ${LM_NEW:-128} --prompts ${LM_PROMPTS:-64} --samples ${LM_SAMPLES:-8}"
   : > "$J"
+  say "--- bench_lm_kernels (attention and GEMV kernels alone, one layer's shapes)"
+  for own in 128 16; do
+    timeout 120 "$BIN/bench_lm_kernels" --own $own >> "$OUT/lm_kernels.jsonl" 2>> "$LOG" || STATUS=1
+    tail -1 "$OUT/lm_kernels.jsonl" | tee -a "$LOG"
+  done
   say "--- bench_qwen3_gpu $args"
   timeout "${LM_TIMEOUT:-200}" "$BIN/bench_qwen3_gpu" --shape "${LM_SHAPE:-8b}" $args >> "$J" 2>> "$LOG" || STATUS=1
   tail -1 "$J" | tee -a "$LOG"
