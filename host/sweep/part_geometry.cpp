@@ -172,11 +172,15 @@ constexpr size_t kClusterEdges = 8;
 std::vector<hd::BoundaryCluster> cluster_boundary(std::vector<hd::BoundaryEdge>& edges) {
     std::vector<hd::BoundaryCluster> out;
     if (edges.empty()) return out;
+    const auto midpoint = [](const hd::BoundaryEdge& e) {
+        return Vec3(0.5 * (e.a.x + e.b.x), 0.5 * (e.a.y + e.b.y), 0.5 * (e.a.z + e.b.z));
+    };
+    std::vector<Vec3> mids;
+    mids.reserve(edges.size());
     Aabb box;
-    for (const auto& e : edges) box.extend(Vec3(0.5 * (e.a.x + e.b.x), 0.5 * (e.a.y + e.b.y), 0.5 * (e.a.z + e.b.z)));
+    for (const auto& e : edges) box.extend(mids.emplace_back(midpoint(e)));
     const Vec3 size = box.hi - box.lo;
-    const auto morton = [&](const hd::BoundaryEdge& e) {
-        const Vec3 m(0.5 * (e.a.x + e.b.x), 0.5 * (e.a.y + e.b.y), 0.5 * (e.a.z + e.b.z));
+    const auto morton = [&](const Vec3& m) {
         uint64_t code = 0;
         uint32_t q[3];
         for (int k = 0; k < 3; ++k)
@@ -186,7 +190,7 @@ std::vector<hd::BoundaryCluster> cluster_boundary(std::vector<hd::BoundaryEdge>&
         return code;
     };
     std::vector<std::pair<uint64_t, size_t>> order;
-    for (size_t i = 0; i < edges.size(); ++i) order.push_back({morton(edges[i]), i});
+    for (size_t i = 0; i < edges.size(); ++i) order.push_back({morton(mids[i]), i});
     std::sort(order.begin(), order.end());
     std::vector<hd::BoundaryEdge> sorted;
     for (const auto& o : order) sorted.push_back(edges[o.second]);

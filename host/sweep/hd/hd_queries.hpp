@@ -546,27 +546,43 @@ CADMATE_HD double boundary_edge_bound(const BoundaryEdge& e, V3 c, double rho) {
     if (!(r > 0)) return 1e300;
     return e.weight / (r * r);
 }
-CADMATE_HD double winding_gradient_bound(const GeomView& g, V3 c, double rho) {
+// Sum over the boundary chain of near(edge), a run of edges taking far(cluster, &value)
+// instead where that applies; 1e300 as soon as one edge's term is (the ball reaches it).
+// Without clusters (a guard: views with boundary edges always have them), every edge's term.
+template <class Near, class Far>
+CADMATE_HD double boundary_sum(const GeomView& g, Near near, Far far) {
     double sum = 0;
-    if (!g.clusters) {
-        for (uint32_t i = 0; i < g.num_boundary; ++i) sum += boundary_edge_bound(g.boundary[i], c, rho);
-        return sum;
-    }
-    for (uint32_t k = 0; k < g.num_clusters; ++k) {
-        const BoundaryCluster& cl = g.clusters[k];
-        const double R = norm(c - cl.centre) - rho;
-        if (R > 2 * cl.radius) {
-            const double far = R - cl.radius;
-            sum += cl.net / (R * R) + 2 * cl.weight * cl.radius / (far * far * far);
-            continue;
+    const uint32_t runs = g.clusters ? g.num_clusters : 1u;
+    for (uint32_t k = 0; k < runs; ++k) {
+        uint32_t first = 0, count = g.num_boundary;
+        if (g.clusters) {
+            const BoundaryCluster& cl = g.clusters[k];
+            double f = 0;
+            if (far(cl, &f)) {
+                sum += f;
+                continue;
+            }
+            first = cl.first, count = cl.count;
         }
-        for (uint32_t i = cl.first; i < cl.first + cl.count; ++i) {
-            const double t = boundary_edge_bound(g.boundary[i], c, rho);
+        for (uint32_t i = first; i < first + count; ++i) {
+            const double t = near(g.boundary[i]);
             if (t >= 1e300) return 1e300;
             sum += t;
         }
     }
     return sum;
+}
+
+CADMATE_HD double winding_gradient_bound(const GeomView& g, V3 c, double rho) {
+    return boundary_sum(
+        g, [&](const BoundaryEdge& e) { return boundary_edge_bound(e, c, rho); },
+        [&](const BoundaryCluster& cl, double* f) {
+            const double R = norm(c - cl.centre) - rho;
+            if (!(R > 2 * cl.radius)) return false;
+            const double far = R - cl.radius;
+            *f = cl.net / (R * R) + 2 * cl.weight * cl.radius / (far * far * far);
+            return true;
+        });
 }
 
 // The same bound integrated along the segments from c: every point of the ball (c, rho) that a
@@ -581,27 +597,16 @@ CADMATE_HD double boundary_edge_change(const BoundaryEdge& e, V3 c, double rho) 
     return e.weight / (r * (r - rho));
 }
 CADMATE_HD double winding_change_bound(const GeomView& g, V3 c, double rho) {
-    double sum = 0;
-    for (uint32_t k = 0; k < (g.clusters ? g.num_clusters : 1u); ++k) {
-        const uint32_t first = g.clusters ? g.clusters[k].first : 0;
-        const uint32_t count = g.clusters ? g.clusters[k].count : g.num_boundary;
-        if (g.clusters) {
-            const BoundaryCluster& cl = g.clusters[k];
+    return boundary_sum(
+        g, [&](const BoundaryEdge& e) { return boundary_edge_change(e, c, rho); },
+        [&](const BoundaryCluster& cl, double* f) {
             const double R0 = norm(c - cl.centre);
-            if (R0 - rho > 2 * cl.radius && rho > 0) {
-                // The far field above integrated over t in [0, rho], per unit of rho.
-                const double a = R0 - cl.radius, b = R0 - rho - cl.radius;
-                sum += (cl.net * (1 / (R0 - rho) - 1 / R0) + cl.weight * cl.radius * (1 / (b * b) - 1 / (a * a))) / rho;
-                continue;
-            }
-        }
-        for (uint32_t i = first; i < first + count; ++i) {
-            const double t = boundary_edge_change(g.boundary[i], c, rho);
-            if (t >= 1e300) return 1e300;
-            sum += t;
-        }
-    }
-    return sum;
+            if (!(R0 - rho > 2 * cl.radius && rho > 0)) return false;
+            // The far field above integrated over t in [0, rho], per unit of rho.
+            const double a = R0 - cl.radius, b = R0 - rho - cl.radius;
+            *f = (cl.net * (1 / (R0 - rho) - 1 / R0) + cl.weight * cl.radius * (1 / (b * b) - 1 / (a * a))) / rho;
+            return true;
+        });
 }
 
 // Slack for the hierarchical winding number's error against the exact one where the gradient
