@@ -93,7 +93,9 @@ stage_cputests() {
 stage_sanitize() {
   local S="$OUT/sanitizer.log"
   : > "$S"
-  for tool in memcheck racecheck; do
+  # SAN_TOOLS: which tools (default both); racecheck takes ~15x memcheck's time, so a call
+  # may give it a SAN_FILTER of its own (e.g. the tests after the ones a previous call reached).
+  for tool in ${SAN_TOOLS:-memcheck racecheck}; do
     say "--- compute-sanitizer $tool"
     timeout "${SAN_TIMEOUT:-150}" compute-sanitizer --tool "$tool" --error-exitcode 3 \
       "$BIN/cadmate_tests" --gtest_filter="$SAN_FILTER" >> "$S" 2>&1
