@@ -46,8 +46,9 @@ struct LmAttentionSplit {
 };
 // The split for a step of `rows` rows whose longest row has max_len positions on a GPU of
 // sm_count SMs: one split when rows x NKV blocks already fill the GPU, else chunks of
-// kLmAttentionSplitChunk positions, their count rounded up to a power of two (so one captured graph serves a range
-// of lengths); when `work` (work_floats floats) holds fewer splits, the chunks double.
+// kLmAttentionSplitChunk positions, their count rounded up to a power of two (so one
+// captured graph serves a range of lengths); when `work` (work_floats floats) holds fewer
+// splits, the chunks double.
 LmAttentionSplit lm_attention_split(int rows, int NKV, int max_len, int sm_count, float* work, std::size_t work_floats,
                                     int NH, int D);
 std::size_t lm_attention_work_floats(int rows, int NH, int D, int splits);
