@@ -172,9 +172,7 @@ constexpr size_t kClusterEdges = 8;
 std::vector<hd::BoundaryCluster> cluster_boundary(std::vector<hd::BoundaryEdge>& edges) {
     std::vector<hd::BoundaryCluster> out;
     if (edges.empty()) return out;
-    const auto midpoint = [](const hd::BoundaryEdge& e) {
-        return Vec3(0.5 * (e.a.x + e.b.x), 0.5 * (e.a.y + e.b.y), 0.5 * (e.a.z + e.b.z));
-    };
+    const auto midpoint = [](const hd::BoundaryEdge& e) { return Vec3(0.5 * (from_hd(e.a) + from_hd(e.b))); };
     std::vector<Vec3> mids;
     mids.reserve(edges.size());
     Aabb box;
@@ -200,17 +198,14 @@ std::vector<hd::BoundaryCluster> cluster_boundary(std::vector<hd::BoundaryEdge>&
         Vec3 centre = Vec3::Zero(), net = Vec3::Zero();
         double weight = 0;
         for (size_t i = first; i < first + count; ++i) {
-            const Vec3 a(edges[i].a.x, edges[i].a.y, edges[i].a.z), b(edges[i].b.x, edges[i].b.y, edges[i].b.z);
-            centre += 0.5 * (a + b);
-            net += edges[i].mult * (b - a);
+            centre += midpoint(edges[i]);
+            net += edges[i].mult * (from_hd(edges[i].b) - from_hd(edges[i].a));
             weight += edges[i].weight;
         }
         centre /= double(count);
         double radius = 0;
-        for (size_t i = first; i < first + count; ++i) {
-            radius = std::max(radius, (Vec3(edges[i].a.x, edges[i].a.y, edges[i].a.z) - centre).norm());
-            radius = std::max(radius, (Vec3(edges[i].b.x, edges[i].b.y, edges[i].b.z) - centre).norm());
-        }
+        for (size_t i = first; i < first + count; ++i)
+            radius = std::max({radius, (from_hd(edges[i].a) - centre).norm(), (from_hd(edges[i].b) - centre).norm()});
         // (A hair more radius for the float rounding of the ends: the bound must hold.)
         out.push_back({to_hd(centre), radius * (1 + 1e-12) + 1e-12, net.norm() / (4.0 * M_PI), weight, uint32_t(first),
                        uint32_t(count)});
@@ -222,7 +217,7 @@ std::vector<hd::BoundaryCluster> cluster_boundary(std::vector<hd::BoundaryEdge>&
 // it keeps the cone's triangles small).
 Vec3 cap_apex(const std::vector<hd::BoundaryEdge>& boundary) {
     Vec3 sum = Vec3::Zero();
-    for (const auto& e : boundary) sum += Vec3(e.a.x + e.b.x, e.a.y + e.b.y, e.a.z + e.b.z);
+    for (const auto& e : boundary) sum += from_hd(e.a) + from_hd(e.b);
     return boundary.empty() ? sum : Vec3(sum / (2.0 * boundary.size()));
 }
 

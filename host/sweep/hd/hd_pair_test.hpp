@@ -264,11 +264,6 @@ private:
             if (d > tol_.eps && fabs(w_g.w - 0.5) < w_g.err) w_g = exact_winding(Y_, g, w_g.w);
             g_inside = w_g.inside();
         }
-        // g is on X's surface: its depth is exact.
-        if (g_inside && d > tol_.eps) {
-            depth = d;
-            return +1;
-        }
         // Open Y: whether the gradient bound keeps the patch's ball off the 0.5 level set (the
         // side, the separation and the centre-depth bound below ask; computed once, when first
         // asked, and again once w_g is made exact).
@@ -279,12 +274,25 @@ private:
                                        : off_surface_ball_outside(w_g, rho, winding_change_bound(Y_, g, rho));
             return ball_outside == 1;
         };
-        // The patch does not reach Y's surface: all of it is on g's side (on an open Y, where
-        // the gradient bound keeps it off the level set; else the bounds below, then a split).
-        if (d > rho && !g_inside && (Y_.integer_winding || g_ball_outside())) {
-            record_separation(g, rho, d - rho, w_g);
-            return 0;
-        }
+        // The verdicts g's side gives alone (asked again below once w_g is made exact): g is on
+        // X's surface, so inside its depth is exact; a patch that does not reach Y's surface is
+        // all on g's side (on an open Y, where the gradient bound keeps it off the level set;
+        // else the bounds below, then a split).
+        const auto decided_by_g_side = [&](int* verdict) {
+            if (g_inside && d > tol_.eps) {
+                depth = d;
+                *verdict = +1;
+                return true;
+            }
+            if (d > rho && !g_inside && (Y_.integer_winding || g_ball_outside())) {
+                record_separation(g, rho, d - rho, w_g);
+                *verdict = 0;
+                return true;
+            }
+            return false;
+        };
+        int verdict = 0;
+        if (decided_by_g_side(&verdict)) return verdict;
         nearest = dmin(nearest, d);
         if (!g_inside && separation_wanted() && (Y_.integer_winding || g_ball_outside())) {
             // Exact distance to Y's surface (capped at the goal): a positive one proves the
@@ -336,14 +344,7 @@ private:
             w_g = exact_winding(Y_, g, w_g.w);
             g_inside = w_g.inside();
             ball_outside = -1;
-            if (g_inside && d > tol_.eps) {
-                depth = d;
-                return +1;
-            }
-            if (!g_inside && g_ball_outside()) {
-                record_separation(g, rho, d - rho, w_g);
-                return 0;
-            }
+            if (decided_by_g_side(&verdict)) return verdict;
         }
         if (rho < tol_.delta || level > 40) {
             // On a Y of integer winding number not reached for rho < delta (then
