@@ -10,7 +10,7 @@
 //           the queries read as shared-memory broadcasts): no shuffles in the dot products;
 //   softmax: online, per slot, one warp max per tile; lane j's p_sj goes to shared memory;
 //   values: lane l holds dims [l EPL, l EPL + EPL) of the 8 slots' accumulators and adds
-//           p_sj v_j[l EPL ..] over the tile's keys (v_j a coalesced row load, 8 in flight).
+//           p_sj v_j[l EPL ..] over the tile's keys (v_j a coalesced row load, kVUnroll in flight).
 // Each warp first walks the block's shared prefix [0, prefix) with all its slots (the four
 // warps read the same keys: one read from memory, the rest from L1), then each of its rows'
 // own positions [prefix, len[r]) with that row's slots only.

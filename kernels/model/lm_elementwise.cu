@@ -41,7 +41,7 @@ __global__ void swiglu_kernel(const float* __restrict__ gu, int rows, int I, T* 
     for (std::size_t k = blockIdx.x * std::size_t(blockDim.x) + threadIdx.x; k < n; k += std::size_t(gridDim.x) * blockDim.x) {
         const std::size_t r = k / I, i = k % I;
         const float g = gu[r * 2 * I + i], u = gu[r * 2 * I + I + i];
-        out[k] = from_f32<T>(g / (1.0f + expf(-g)) * u);
+        out[k] = from_f32<T>(silu_mul(g, u));
     }
 }
 

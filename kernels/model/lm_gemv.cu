@@ -119,7 +119,7 @@ __global__ void __launch_bounds__(kWarpsPerBlock * 32)
     if (lane == 0)
 #pragma unroll
         for (int r = 0; r < R; ++r)
-            act[static_cast<std::size_t>(r) * I + i] = from_f32<T>(g[r] / (1.0f + expf(-g[r])) * u[r]);
+            act[static_cast<std::size_t>(r) * I + i] = from_f32<T>(silu_mul(g[r], u[r]));
 }
 
 template <class T>

@@ -19,6 +19,10 @@ __device__ __forceinline__ float from_f32<float>(float v) { return v; }
 template <>
 __device__ __forceinline__ __nv_bfloat16 from_f32<__nv_bfloat16>(float v) { return __float2bfloat16_rn(v); }
 
+// SwiGLU of one gate / up pair: silu(g) u, written once for lm_swiglu and lm_gemv_swiglu
+// (which must agree bit for bit).
+__device__ __forceinline__ float silu_mul(float g, float u) { return g / (1.0f + expf(-g)) * u; }
+
 // Sum over the block (blockDim.x a multiple of 32, <= 1024); every thread gets the total.
 __device__ __forceinline__ float block_sum_f32(float v, float* scratch32) {
     for (int o = 16; o > 0; o >>= 1) v += __shfl_xor_sync(0xffffffffu, v, o);

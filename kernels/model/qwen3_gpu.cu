@@ -85,9 +85,12 @@ struct Qwen3Gpu::Impl {
     std::size_t tb() const { return lm_type_bytes(opt.dtype); }
     cudaDataType_t ab_type() const { return opt.dtype == LmType::f32 ? CUDA_R_32F : CUDA_R_16BF; }
 
+    // Chunks of this many rows are decode steps: lm_gemv (and a captured graph, split attention).
+    bool gemv_rows(int rows) const { return rows <= opt.gemv_max_rows && rows <= kLmGemvMaxRows; }
+
     // Y[rows, out] (fp32) = X[rows, in] W[out, in]^T + beta Y (cuBLAS is column-major: Y^T = W X^T).
     void gemm(const void* W, const void* X, float* Y, int out, int rows, int in, float beta) {
-        if (rows <= opt.gemv_max_rows && rows <= kLmGemvMaxRows) {
+        if (gemv_rows(rows)) {
             lm_gemv(W, X, opt.dtype, rows, out, in, beta, Y, stream);
             return;
         }
@@ -134,7 +137,7 @@ struct Qwen3Gpu::Impl {
         for (const auto* v : {&tokens, &pos, &slot, &page_off, &len, &out, &pages, &emb.rows})
             tab.insert(tab.end(), v->begin(), v->end());
         const int max_len = R ? *std::max_element(len.begin(), len.end()) : 0;
-        const bool small = R <= opt.gemv_max_rows && R <= kLmGemvMaxRows;
+        const bool small = gemv_rows(R);
         const int n_pages = static_cast<int>(pages.size());
         const LmAttentionSplit split =
             small ? lm_attention_split(R, NKV, max_len, sm_count, attn_work.as<float>(), attn_work.bytes() / 4, NH, D)
@@ -252,7 +255,7 @@ struct Qwen3Gpu::Impl {
             if (L.o_bias.bytes()) lm_add_bias(h.as<float>(), L.o_bias.as<float>(), R, H, stream);
             lm_rms_norm(h.as<float>(), nullptr, R, H, L.post_norm.as<float>(), eps, xn.data(), opt.dtype, stream);
             mark(kOther);
-            if (R <= opt.gemv_max_rows && R <= kLmGemvMaxRows) {  // decode: gate|up and SwiGLU in one pass
+            if (gemv_rows(R)) {  // decode: gate|up and SwiGLU in one pass
                 lm_gemv_swiglu(L.gu.data(), xn.data(), opt.dtype, R, I, H, act.data(), stream);
                 mark(kGemm);
             } else {
