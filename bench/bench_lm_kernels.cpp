@@ -15,7 +15,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <map>
 #include <string>
 #include <vector>
 
@@ -70,18 +69,13 @@ int main(int argc, char** argv) {
         seqs.push_back(base);
         for (int s = 1; s < samples; ++s) seqs.push_back(book.fork(base, &copies));
     }
-    std::vector<int> len, off, pages;
+    std::vector<int> lens;
     for (int q : seqs) {
         for (int i = 0; i <= own; ++i) book.append(q);  // own positions + this step's
-        len.push_back(book.length(q));
+        lens.push_back(book.length(q));
     }
-    std::map<int, int> off_of;
-    for (int q : seqs) {
-        auto it = off_of.emplace(q, static_cast<int>(pages.size())).first;
-        if (it->second == static_cast<int>(pages.size()))
-            pages.insert(pages.end(), book.pages(q).begin(), book.pages(q).end());
-        off.push_back(it->second);
-    }
+    const model::StepPages step = model::step_pages(book, seqs, lens);
+    const std::vector<int>&pages = step.pages, &off = step.page_off, &len = step.len;
     const int R = static_cast<int>(seqs.size());
     const model::SharedPrefixPlan plan =
         model::plan_shared_prefix(pages, off, len, page, gpu::lm_shared_attention_rows_per_block(NH, NKV));

@@ -10,7 +10,6 @@
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <map>
 #include <random>
 
 #include "device/device_select.hpp"
@@ -266,20 +265,13 @@ TEST(Qwen3GpuKernels, SharedPrefixAttentionMatchesBruteForce) {
             for (int i = 0; i < 6; ++i) book.append(lone);
             seqs.push_back(lone);
             seqs.push_back(lone);
-            std::vector<int> len, off, pages;
+            std::vector<int> lens;
             for (int q : seqs) {
                 book.append(q);
-                len.push_back(book.length(q));
+                lens.push_back(book.length(q));
             }
-            std::map<int, int> off_of;
-            for (int q : seqs) {
-                auto it = off_of.find(q);
-                if (it == off_of.end()) {
-                    it = off_of.emplace(q, static_cast<int>(pages.size())).first;
-                    pages.insert(pages.end(), book.pages(q).begin(), book.pages(q).end());
-                }
-                off.push_back(it->second);
-            }
+            const model::StepPages step = model::step_pages(book, seqs, lens);
+            const std::vector<int>&pages = step.pages, &off = step.page_off, &len = step.len;
             const model::SharedPrefixPlan plan = model::plan_shared_prefix(pages, off, len, page, rb);
             ASSERT_GT(plan.shared_reads_saved, 0);
             const int R = static_cast<int>(seqs.size()), slots = 256 * page, KD = NKV * D;

@@ -19,28 +19,15 @@ using model::SharedPrefixPlan;
 namespace {
 
 // The step's tables as the CUDA forward builds them: every row's position reserved first
-// (len = the position + 1), then each sequence's page list once, every row of a sequence
-// pointing at it.
-struct Step {
-    std::vector<int> pages, page_off, len;
-};
+// (len = the position + 1), then each sequence's page list once (model::step_pages).
+using Step = model::StepPages;
 Step step_of(PagedKvBook& book, const std::vector<int>& seqs) {
-    Step s;
+    std::vector<int> len;
     for (int q : seqs) {
         book.append(q);
-        s.len.push_back(book.length(q));
+        len.push_back(book.length(q));
     }
-    std::map<int, int> off;
-    for (int q : seqs) {
-        auto it = off.find(q);
-        if (it == off.end()) {
-            it = off.emplace(q, static_cast<int>(s.pages.size())).first;
-            const auto& p = book.pages(q);
-            s.pages.insert(s.pages.end(), p.begin(), p.end());
-        }
-        s.page_off.push_back(it->second);
-    }
-    return s;
+    return model::step_pages(book, seqs, len);
 }
 
 int slot_of(const Step& s, int r, int p, int page) { return s.pages[s.page_off[r] + p / page] * page + p % page; }
@@ -189,4 +176,7 @@ TEST(SharedPrefixPlan, BadTablesAreErrors) {
     EXPECT_THROW(plan_shared_prefix(pages, {0}, {4}, 0, 8), model::ModelError);
     EXPECT_THROW(plan_shared_prefix(pages, {0}, {4}, 4, 0), model::ModelError);
     EXPECT_NO_THROW(plan_shared_prefix(pages, {1}, {4}, 4, 8));
+    PagedKvBook book(4, 4);
+    const int q = book.create();
+    EXPECT_THROW(model::step_pages(book, {q, q}, {1}), model::ModelError);  // a length a row
 }

@@ -1,5 +1,6 @@
 #include "model/qwen3/paged_kv.hpp"
 
+#include <map>
 #include <string>
 
 #include "model/common/model_error.hpp"
@@ -109,6 +110,23 @@ void PagedKvBook::truncate(int seq, int length) {
         drop_page(s.pages.back());
         s.pages.pop_back();
     }
+}
+
+StepPages step_pages(const PagedKvBook& book, const std::vector<int>& seqs, const std::vector<int>& len) {
+    if (seqs.size() != len.size()) throw ModelError("step_pages: one length a row");
+    StepPages s;
+    s.len = len;
+    std::map<int, int> off;  // sequence -> where its page list starts
+    for (const int q : seqs) {
+        auto it = off.find(q);
+        if (it == off.end()) {
+            it = off.emplace(q, static_cast<int>(s.pages.size())).first;
+            const auto& p = book.pages(q);
+            s.pages.insert(s.pages.end(), p.begin(), p.end());
+        }
+        s.page_off.push_back(it->second);
+    }
+    return s;
 }
 
 }  // namespace cadmate::model

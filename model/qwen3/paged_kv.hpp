@@ -52,4 +52,13 @@ private:
     std::vector<int> free_seqs_;
 };
 
+// A step's page tables as the CUDA attention reads them: row i reads positions [0, len[i])
+// of sequence seqs[i] through pages[page_off[i] + p / page_size]; each sequence's page list
+// is in `pages` once, in the order the rows first name it (tests and benchmarks build steps
+// with it; the forward builds its chunks' tables the same way).
+struct StepPages {
+    std::vector<int> pages, page_off, len;
+};
+StepPages step_pages(const PagedKvBook& book, const std::vector<int>& seqs, const std::vector<int>& len);
+
 }  // namespace cadmate::model
