@@ -9,6 +9,8 @@
 #   model (issue 8: bench_lm_kernels, bench_qwen3_gpu + transformers' generate; LM_SHAPE/LM_PROMPT/LM_NEW/LM_PROMPTS/
 #   LM_SAMPLES, LM_TIMEOUT/HF_TIMEOUT), vision (issue 11: bench_vision_gpu, VIS_TIMEOUT), benchgpu (issue 6: `cadmate bench` GPU and 16-core rows),
 #   throughput (issue 5: 4096-rollout reward bench on the GPU, reuse on/off, and the CPU; TP_*),
+#   tuning (issue 5: GPU sweep schedules side by side on the throughput workload; TUNE_*),
+#   gemm (issue 8: a decode step's bf16 GEMMs alone, ours and cuBLASLt's fastest; GEMM_TARGET),
 #   rollout4b (issue 11: vision-mode `cadmate rollout` at Qwen3-VL-4B's shape, random weights;
 #   needs BUNDLE=.device-render, which also holds cadmate_tests and the model benches, so one call
 #   can run `env tests rollout4b vision`; RO_* sizes below)
@@ -165,6 +167,38 @@ for k in ("batch1_tokens_per_s", "batch_decode_tokens_per_s", "batch_end_to_end_
         fig["ratio_to_hf_" + k] = ours[k] / hf[k]
 print(json.dumps(fig))
 PY
+}
+
+# Issue 8: the bf16 GEMMs of a 512-row decode step alone, as the forward runs them and with
+# the fastest cuBLASLt algorithm of each shape, against the step time of GEMM_TARGET tokens/s.
+stage_gemm() {
+  say "--- bench_lm_gemm --target-tokens-per-s ${GEMM_TARGET:-0}"
+  timeout 120 "$BIN/bench_lm_gemm" --target-tokens-per-s "${GEMM_TARGET:-0}" > "$OUT/gemm.jsonl" 2>> "$LOG" || STATUS=1
+  tail -1 "$OUT/gemm.jsonl" | tee -a "$LOG"
+  python3 -c "import json,sys; r=[json.loads(l) for l in open(sys.argv[1]) if l.startswith('{')]; print(json.dumps({'gemm_' + k: v for k, v in (r[-1] if r else {}).items() if k != 'shapes'}))" "$OUT/gemm.jsonl" >> "$FIG_LINES"
+}
+
+# Issue 5: GPU sweep schedules side by side (gpu::GpuSweepTuning via CADMATE_GPU_SWEEP_TUNING;
+# results do not depend on them): the throughput workload at TUNE_ROLLOUTS rollouts once per
+# setting in TUNE_SETTINGS, each run's per-round line in the log, then the CPU's cores on the
+# same rollouts.
+stage_tuning() {
+  local J="$OUT/tuning.jsonl" base="--workload reward --rollouts ${TUNE_ROLLOUTS:-64} --parts 10-10 --triangles 2000 --seed 1 --eps 0.01 --repeats 1 --warmup 0"
+  : > "$J"
+  for t in ${TUNE_SETTINGS:-1024,256,64,16,4,1/16 64,16,4,1/1}; do
+    say "--- cadmate bench $base --device cuda, CADMATE_GPU_SWEEP_TUNING=$t"
+    CADMATE_GPU_SWEEP_TUNING=$t timeout "${TUNE_TIMEOUT:-120}" "$BIN/cadmate" --log-level info bench $base --device cuda \
+      > "$OUT/tune.json" 2> "$OUT/tune.err"
+    local rc=$?
+    say "--- exit $rc"
+    [ $rc -eq 0 ] || STATUS=1
+    grep "gpu sweep" "$OUT/tune.err" | tee -a "$LOG"
+    tail -1 "$OUT/tune.json" | python3 -c "import json,sys; b=json.loads(sys.stdin.read() or '{}'); b['tuning']=sys.argv[1]; print(json.dumps(b))" "$t" >> "$J"
+  done
+  rm -f "$OUT/tune.json" "$OUT/tune.err"
+  say "--- cadmate bench $base --device cpu (all cores)"
+  timeout "${TUNE_CPU_TIMEOUT:-120}" "$BIN/cadmate" --log-level warn bench $base --device cpu 2>> "$LOG" | tail -1 >> "$J" || STATUS=1
+  cut -c1-600 "$J" | tee -a "$LOG"
 }
 
 # Issue 11: the CUDA vision encoder at Qwen3-VL-4B's vision shape (bench_vision_gpu).

@@ -127,6 +127,41 @@ TEST(ChunkCertificate, ProvenChunksStayShallowUnderBruteForce) {
     EXPECT_GE(refused, 10);
 }
 
+// The certificate in pieces (hd::expand_chunk_walk, then hd::run_chunk_walk from every entry,
+// as the GPU's threads run them, here in reverse order): the same verdict as the whole walk,
+// for splits from none (want 1) to every leaf (want 4096), on random near-contact motions.
+TEST(ChunkCertificate, SplitWalksGiveTheWholeVerdict) {
+    const std::vector<Scene> scenes = {peg_in_plate(), Scene{box(0.4, 0.4, 0.2), box(2, 2, 0.5)}};
+    std::vector<std::shared_ptr<const PartGeometry>> gx, gy;
+    for (const Scene& sc : scenes) gx.push_back(build_part_geometry(sc.moving)), gy.push_back(build_part_geometry(sc.fixed));
+    Rng rng(2028);
+    int proven = 0, refused = 0, split_apart = 0;
+    std::vector<hd::WalkEntry> entries(4097);
+    for (int i = 0; i < 80; ++i) {
+        const int k = i % 2;
+        const chunk_motions::Motion mo = chunk_motions::random_motion(k, rng, kEps);
+        const ChunkMotion m = chunk_motion(hd::pose_rigid(scenes[k].fixed_pose.data()), mo.start.data(),
+                                           mo.act.data(), mo.s0, mo.s1, gx[k]->radius);
+        const hd::GeomView X = view(*gx[k]), Y = view(*gy[k]);
+        const bool whole = surfaces_shallow_over_chunk(X, Y, m, kEps);
+        (whole ? proven : refused) += 1;
+        for (uint32_t want : {1u, 3u, 16u, 4096u}) {
+            bool split = hd::chunk_certificate_applies(X, Y);
+            for (int dir = 0; dir < 2 && split; ++dir) {
+                uint32_t n = 0;
+                split = hd::expand_chunk_walk(dir, X, Y, m, kEps, want, entries.data(), &n);
+                ASSERT_LE(n, want + 1);
+                if (want > 1 && n > 1) ++split_apart;
+                for (uint32_t e = n; e-- > 0 && split;) split = hd::run_chunk_walk(dir, X, Y, m, kEps, entries[e]);
+            }
+            EXPECT_EQ(split, whole) << "motion " << i << " want " << want;
+        }
+    }
+    EXPECT_GE(proven, 10);
+    EXPECT_GE(refused, 10);
+    EXPECT_GE(split_apart, 100);  // the pieces are many, not the whole walk again
+}
+
 // Sweep level: insertion-like moves (a peg lowered into its hole with small offsets, tilts
 // and turns, some pressing into the wall) give the same results in the default sweep, which
 // uses chunk certificates, and in the dense sweep; the certificates do cover poses there.

@@ -89,6 +89,27 @@ void expect_same(const TurnCollision& cpu, const TurnCollision& gpu, size_t i) {
     EXPECT_EQ(cpu.contact->depth, gpu.contact->depth) << "move " << i;  // bit-identical
 }
 
+#if defined(CADMATE_HAVE_CUDA)
+// GPU schedules to compare with the CPU (results must not depend on them): the built-in one,
+// the rounds of the twenty-third session without split certificates, and a fine split with
+// long first strides.
+std::vector<gpu::GpuSweepTuning> tunings() {
+    gpu::GpuSweepTuning plain, fine;
+    plain.strides = {64, 16, 4, 1};
+    plain.cert_split = 1;
+    fine.strides = {4096, 512, 32, 2, 1};
+    fine.cert_split = 64;
+    return {gpu::GpuSweepTuning{}, plain, fine};
+}
+
+// Sets a tuning for one scope and puts the previous one back.
+struct TuningScope {
+    gpu::GpuSweepTuning before = gpu::sweep_tuning();
+    explicit TuningScope(const gpu::GpuSweepTuning& t) { gpu::set_sweep_tuning(t); }
+    ~TuningScope() { gpu::set_sweep_tuning(before); }
+};
+#endif
+
 }  // namespace
 
 TEST(GpuSweep, PoseIntegrationMatchesCpuTwinBitForBit) {
@@ -138,6 +159,9 @@ TEST(GpuSweep, MatchesCpuSweepOnRandomSyntheticRollouts) {
     Batch b;
     make_batch(b, small_synthetic(22, 16), 8, 6);
     for (bool all : {false, true}) {
+      for (const gpu::GpuSweepTuning& t : tunings()) {
+        SCOPED_TRACE(gpu::sweep_tuning_text(t) + (all ? " all" : " placed"));
+        const TuningScope scope(t);
         SweepOptions opt;
         opt.collide_with_all = all;
         gpu::GpuSweepStats st;
@@ -154,6 +178,8 @@ TEST(GpuSweep, MatchesCpuSweepOnRandomSyntheticRollouts) {
         EXPECT_LT(collided, b.refs.size());
         EXPECT_GT(st.tested, 0u);
         EXPECT_LT(st.tested, st.items);  // conservative advancement skipped some items
+        EXPECT_EQ(st.round_stats.size(), t.strides.size());
+      }
     }
 #endif
 }
@@ -252,12 +278,16 @@ TEST(GpuSweep, ChunkCertificatesMatchTheCpuTwin) {
             motions.push_back(chunk_motion(hd::pose_rigid(origin.data()), start.data(), act.data(), s0, s1, gx->radius));
             cpu.push_back(surfaces_shallow_over_chunk(view(*gx), view(*gy), motions.back(), kEps) ? 1 : 0);
         }
-        const std::vector<uint8_t> gpu = gpu::chunk_certificates_cuda(gx, gy, motions, kEps);
-        ASSERT_EQ(gpu.size(), cpu.size());
-        for (size_t i = 0; i < cpu.size(); ++i) {
-            EXPECT_EQ(int(gpu[i]), int(cpu[i])) << "scene " << k << " motion " << i;
-            (cpu[i] ? proven : refused) += 1;
+        for (const uint32_t split : {1u, 5u, 64u}) {  // one thread a direction .. many pieces
+            gpu::GpuSweepTuning t;
+            t.cert_split = split;
+            const TuningScope scope(t);
+            const std::vector<uint8_t> gpu = gpu::chunk_certificates_cuda(gx, gy, motions, kEps);
+            ASSERT_EQ(gpu.size(), cpu.size());
+            for (size_t i = 0; i < cpu.size(); ++i)
+                EXPECT_EQ(int(gpu[i]), int(cpu[i])) << "scene " << k << " motion " << i << " split " << split;
         }
+        for (size_t i = 0; i < cpu.size(); ++i) (cpu[i] ? proven : refused) += 1;
     }
     EXPECT_GE(proven, 10);
     EXPECT_GE(refused, 10);
@@ -284,7 +314,10 @@ TEST(GpuSweep, InsertionsKeepTheDenseVerdictsUnderChunkCertificates) {
     SweepOptions dense;
     dense.dense = true;
     size_t collided = 0;
-    for (bool chunks : {true, false}) {
+    for (bool chunks : {true, false})
+      for (const gpu::GpuSweepTuning& t : tunings()) {
+        SCOPED_TRACE(gpu::sweep_tuning_text(t));
+        const TuningScope scope(t);
         SweepOptions opt;
         opt.chunk_certificates = chunks;
         gpu::GpuSweepStats st;
@@ -296,7 +329,7 @@ TEST(GpuSweep, InsertionsKeepTheDenseVerdictsUnderChunkCertificates) {
             collided += cpu.collided;
             expect_same(cpu, out[i], i);
         }
-        std::cout << "[ gpu insertions ] chunks " << (chunks ? "on" : "off") << ": " << collided << "/" << refs.size()
+        std::cout << "[ gpu insertions ] " << gpu::sweep_tuning_text(t) << " chunks " << (chunks ? "on" : "off") << ": " << collided << "/" << refs.size()
                   << " collided, tested " << st.tested << " (shallow " << st.shallow_tests << "), chunks "
                   << st.chunks_proven << "/" << st.chunk_tries << "\n";
         if (chunks) {
@@ -306,7 +339,7 @@ TEST(GpuSweep, InsertionsKeepTheDenseVerdictsUnderChunkCertificates) {
             EXPECT_EQ(st.chunk_tries, 0u);
             EXPECT_EQ(st.shallow_tests, 0u);
         }
-    }
+      }
     EXPECT_GE(collided, 5u);
     EXPECT_LE(collided, 35u);
 #endif
@@ -350,5 +383,32 @@ TEST(GpuSweep, BatchFunctionSweepsIdenticalMovesOnce) {
         EXPECT_EQ(totals.sweeps.load(), cpu_totals.sweeps.load());
         EXPECT_EQ(totals.reused.load(), reuse ? cpu_totals.reused.load() : 0u) << "reuse " << reuse;
     }
+#endif
+}
+
+// The schedule's text form (CADMATE_GPU_SWEEP_TUNING, sweep_gpu_check's CADMATE_CHECK_TUNINGS):
+// round trip, and every malformed or invalid setting refused with the text in the message.
+// No GPU needed; only the CUDA build has the kernels' library.
+TEST(GpuSweepTuning, TextRoundTripsAndBadSettingsAreRefused) {
+#if defined(CADMATE_HAVE_CUDA)
+    const gpu::GpuSweepTuning t = gpu::parse_sweep_tuning("1024,256,64,16,4,1/16");
+    EXPECT_EQ(t.strides, (std::vector<uint32_t>{1024, 256, 64, 16, 4, 1}));
+    EXPECT_EQ(t.cert_split, 16u);
+    EXPECT_EQ(gpu::sweep_tuning_text(t), "1024,256,64,16,4,1/16");
+    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("1/1")), "1/1");
+    for (const char* bad : {"", "64,16,4,1", "64,16,4/8", "64,16,4,1/0", "64,16,4,1/65", "16,64,1/4", "64,64,1/4",
+                            "64,,1/4", "64,-4,1/4", "64,16,1/x", "1e3,1/4", "9999999999,1/4", "64,16,4,1/16/2"}) {
+        try {
+            gpu::parse_sweep_tuning(bad);
+            ADD_FAILURE() << "accepted '" << bad << "'";
+        } catch (const std::invalid_argument& e) {
+            EXPECT_NE(std::string(e.what()).find(std::string("'") + bad + "'"), std::string::npos) << e.what();
+        }
+    }
+    gpu::GpuSweepTuning wrong;
+    wrong.strides = {8, 2};
+    EXPECT_THROW(gpu::set_sweep_tuning(wrong), std::invalid_argument);
+#else
+    GTEST_SKIP() << "built without CUDA: no GPU sweep library";
 #endif
 }

@@ -153,6 +153,14 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
                      stats.rounds, stats.shallow_tests, stats.chunks_proven, stats.chunk_tries, stats.upload_ms,
                      stats.cache_misses, stats.cache_hits, stats.integrate_ms, stats.sweep_ms, stats.download_ms,
                      stats.cpu_moves ? fmt::format(" ({} over-long moves on the CPU)", stats.cpu_moves) : "");
+        std::string rounds;
+        for (const gpu::GpuRoundStats& r : stats.round_stats)
+            rounds += fmt::format("{}stride {}: {} items ({} shallow) {:.1f} ms, longest {:.2f} ms; {} certificates "
+                                  "({} proven, {} pieces) {:.1f} ms, longest piece {:.2f} ms",
+                                  rounds.empty() ? "" : " | ", r.stride, r.items, r.shallow, r.test_ms,
+                                  r.test_item_max_ms, r.cert_tries, r.cert_proven, r.cert_pieces, r.cert_ms,
+                                  r.piece_max_ms);
+        spdlog::info("gpu sweep rounds ({}): {}", gpu::sweep_tuning_text(gpu::sweep_tuning()), rounds);
         if (totals) {
             totals->poses += stats.poses;
             totals->checked += stats.tested;  // (pose, part) items tested

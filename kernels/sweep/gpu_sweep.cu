@@ -10,20 +10,28 @@
 //               hd::test_pair_shallow_surfaces where a chunk certificate covers the item
 //   cover:      one thread per item tested clear: marks the same part's items at poses whose
 //               displacement from it is below the proven clearance (P is 1-Lipschitz)
-//   certify:    persistent threads over the items a full test cleared in or near contact
-//               (clearance < hd::kChunkBelowSteps steps): hd::surfaces_shallow_over_chunk over the
-//               poses up to the next one of the round's stride (same action); where it holds,
-//               those items need only the shallow verdict (the CPU sweep's chunk certificates,
-//               sweep/hd/hd_chunk_certificate.hpp)
-// Rounds use strides 64, 16, 4, 1, so after the last every item before the first hit is tested
-// or proven clear: the first hit (lowest pose, then lowest part) is the dense sweep's. A
-// shallow verdict is the full test's at those poses, so the certificates change no result.
+//   certify:    for the C items a full test cleared in or near contact (clearance <
+//               hd::kChunkBelowSteps steps), hd::surfaces_shallow_over_chunk over the poses up
+//               to the next one of the round's stride (same action); where it holds, those items
+//               need only the shallow verdict (the CPU sweep's chunk certificates,
+//               sweep/hd/hd_chunk_certificate.hpp). In four kernels, so that one certificate's
+//               walk over a large contact does not hold the round on one thread:
+//               cert_motion (C threads -> C motions), expand (C threads -> up to 2 C (split + 1)
+//               walk entries, hd::expand_chunk_walk), pieces (persistent threads, one entry
+//               each, hd::run_chunk_walk; a failed one fails its certificate), mark (C threads)
+// Rounds use strides 1024, 256, 64, 16, 4, 1 (GpuSweepTuning), so after the last every item
+// before the first hit is tested or proven clear: the first hit (lowest pose, then lowest
+// part) is the dense sweep's. A shallow verdict is the full test's at those poses, so the
+// certificates change no result.
 #include <cuda_runtime.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
+#include <string>
 
 #include "kernels/common/cuda_check.cuh"
 #include "kernels/common/device_buffer.hpp"
@@ -36,15 +44,28 @@ namespace cadmate::gpu {
 namespace {
 
 constexpr int kTestThreads = 64;
+constexpr uint32_t kMaxCertSplit = 64;  // GpuSweepTuning::cert_split's bound (the expansion's local list)
 constexpr unsigned long long kNoHit = ~0ull;
 // kShallow: a chunk certificate covers the item (still to test, with the shallow test only).
 enum : uint8_t { kUnknown = 0, kClear = 1, kHit = 2, kShallow = 3 };
 
-// Device-side counters of one round.
+// Device-side counters of one round; *_ns: time spent in items (%globaltimer), summed and
+// the largest one.
 struct RoundCounters {
-    unsigned int work_count, next, cert_count, cert_next;
+    unsigned int work_count, next, cert_count, piece_count, piece_next;
     unsigned long long patches, shallow_tests, chunk_tries, chunks_proven;
+    unsigned long long test_ns, test_max_ns, piece_ns, piece_max_ns;
 };
+
+__device__ inline unsigned long long global_ns() {
+    unsigned long long t;
+    asm volatile("mov.u64 %0, %%globaltimer;" : "=l"(t));
+    return t;
+}
+
+std::mutex g_tuning_mutex;
+GpuSweepTuning g_tuning;
+bool g_tuning_set = false;  // false: CADMATE_GPU_SWEEP_TUNING not looked at yet
 
 // ---------------------------------------------------------------------------------------
 // Kernels
@@ -91,8 +112,9 @@ __global__ void __launch_bounds__(kTestThreads) test_kernel(const uint2* work, u
                                                             double delta, bool chunks, uint8_t* status, double* depth,
                                                             double* clearance, unsigned long long* first_hit,
                                                             unsigned int* certs) {
-    unsigned long long my_patches = 0, my_shallow = 0;
+    unsigned long long my_patches = 0, my_shallow = 0, my_ns = 0, my_max_ns = 0;
     for (unsigned int i = atomicAdd(&rc->next, 1u); i < n; i = atomicAdd(&rc->next, 1u)) {
+        const unsigned long long t0 = global_ns();
         const uint2 w = work[i];
         const hd::PoseDesc& pd = poses[w.x];
         const hd::MoveDesc& m = moves[pd.move];
@@ -121,9 +143,14 @@ __global__ void __launch_bounds__(kTestThreads) test_kernel(const uint2* work, u
             status[item] = kClear;
             clearance[i] = r.clearance;
         }
+        const unsigned long long dt = global_ns() - t0;
+        my_ns += dt;
+        my_max_ns = dt > my_max_ns ? dt : my_max_ns;
     }
     atomicAdd(&rc->patches, my_patches);
     atomicAdd(&rc->shallow_tests, my_shallow);
+    atomicAdd(&rc->test_ns, my_ns);
+    atomicMax(&rc->test_max_ns, my_max_ns);
 }
 
 __global__ void cover_kernel(const uint2* work, unsigned int n, const double* clearance, const hd::PoseDesc* poses,
@@ -152,48 +179,100 @@ __global__ void cover_kernel(const uint2* work, unsigned int n, const double* cl
 // Chunk certificates for the items a full test cleared in or near contact (certs[0..n) index
 // the round's worklist): the poses after the item's, up to the next one of the round's stride
 // and within its action, are proven shallow at once; their unresolved items become kShallow.
-__global__ void __launch_bounds__(kTestThreads) certify_kernel(const uint2* work, const unsigned int* certs,
-                                                               unsigned int n, RoundCounters* rc, uint32_t stride,
-                                                               const hd::PoseDesc* poses, const hd::MoveDesc* moves,
-                                                               const hd::OtherDesc* others, const hd::GeomView* geoms,
-                                                               const double* actions,
-                                                               const unsigned long long* item_base, double eps,
-                                                               uint8_t* status) {
-    unsigned long long tries = 0, proven = 0;
-    for (unsigned int c = atomicAdd(&rc->cert_next, 1u); c < n; c = atomicAdd(&rc->cert_next, 1u)) {
-        const uint2 w = work[certs[c]];
-        const hd::PoseDesc& pd = poses[w.x];
-        const hd::MoveDesc& m = moves[pd.move];
-        const uint32_t last = m.first_pose + m.num_poses - 1;
-        uint32_t q1 = w.x + stride < last ? w.x + stride : last;
-        while (q1 > w.x && poses[q1].action != pd.action) --q1;
-        if (q1 <= w.x) continue;
-        // The action's start pose, accumulated as pose integration does.
-        double start[6];
-        for (int i = 0; i < 6; ++i) start[i] = m.start[i];
-        for (uint32_t a = 0; a < pd.action; ++a)
-            for (int i = 0; i < 6; ++i) start[i] = start[i] + actions[6 * size_t(m.first_action + a) + i];
-        const double* act = actions + 6 * size_t(m.first_action + pd.action);
-        const hd::OtherDesc& o = others[m.first_other + w.y];
-        const hd::ChunkMotion cm = hd::chunk_motion(o.T, start, act, pd.s, poses[q1].s, m.radius);
-        ++tries;
-        if (!hd::surfaces_shallow_over_chunk(geoms[m.moving_geom], geoms[o.geom], cm, eps, nullptr)) continue;
-        ++proven;
-        const unsigned long long base = item_base[pd.move] + w.y;
-        for (uint32_t q = w.x + 1; q <= q1; ++q) {
-            uint8_t& s = status[base + static_cast<unsigned long long>(q - m.first_pose) * m.num_others];
-            if (s == kUnknown) s = kShallow;
-        }
-    }
-    atomicAdd(&rc->chunk_tries, tries);
-    atomicAdd(&rc->chunks_proven, proven);
+// A certificate c is X = geoms[pair[c].x] against Y = geoms[pair[c].y] over motions[c];
+// failed[c] != 0: no proof (set by any piece; none to try when q1[c] == 0).
+struct CertPiece {
+    uint32_t cert, direction;
+    hd::WalkEntry entry;
+};
+
+__global__ void cert_motion_kernel(const uint2* work, const unsigned int* certs, unsigned int n, RoundCounters* rc,
+                                   uint32_t stride, const hd::PoseDesc* poses, const hd::MoveDesc* moves,
+                                   const hd::OtherDesc* others, const double* actions, hd::ChunkMotion* motions,
+                                   uint2* pair, uint32_t* q1_out, unsigned int* failed) {
+    const unsigned int c = blockIdx.x * blockDim.x + threadIdx.x;
+    if (c >= n) return;
+    q1_out[c] = 0;
+    failed[c] = 1;
+    const uint2 w = work[certs[c]];
+    const hd::PoseDesc& pd = poses[w.x];
+    const hd::MoveDesc& m = moves[pd.move];
+    const uint32_t last = m.first_pose + m.num_poses - 1;
+    uint32_t q1 = w.x + stride < last ? w.x + stride : last;
+    while (q1 > w.x && poses[q1].action != pd.action) --q1;
+    if (q1 <= w.x) return;
+    // The action's start pose, accumulated as pose integration does.
+    double start[6];
+    for (int i = 0; i < 6; ++i) start[i] = m.start[i];
+    for (uint32_t a = 0; a < pd.action; ++a)
+        for (int i = 0; i < 6; ++i) start[i] = start[i] + actions[6 * size_t(m.first_action + a) + i];
+    const double* act = actions + 6 * size_t(m.first_action + pd.action);
+    const hd::OtherDesc& o = others[m.first_other + w.y];
+    motions[c] = hd::chunk_motion(o.T, start, act, pd.s, poses[q1].s, m.radius);
+    pair[c] = make_uint2(m.moving_geom, o.geom);
+    q1_out[c] = q1;
+    failed[c] = 0;
+    atomicAdd(&rc->chunk_tries, 1ull);
 }
 
-// One certificate per thread, X against Y (the comparison with the CPU twin).
-__global__ void certify_motions_kernel(hd::GeomView X, hd::GeomView Y, const hd::ChunkMotion* motions, uint32_t n,
-                                       double eps, uint8_t* out) {
-    const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i < n) out[i] = hd::surfaces_shallow_over_chunk(X, Y, motions[i], eps, nullptr) ? 1 : 0;
+// One thread a certificate: each direction's walk split into up to split + 1 entries.
+__global__ void expand_kernel(const hd::ChunkMotion* motions, const uint2* pair, unsigned int n,
+                              const hd::GeomView* geoms, double eps, uint32_t split, unsigned int* failed,
+                              CertPiece* pieces, unsigned int* piece_count) {
+    const unsigned int c = blockIdx.x * blockDim.x + threadIdx.x;
+    if (c >= n || failed[c]) return;
+    const hd::GeomView &X = geoms[pair[c].x], &Y = geoms[pair[c].y];
+    if (!hd::chunk_certificate_applies(X, Y)) {
+        failed[c] = 1;
+        return;
+    }
+    hd::WalkEntry e[kMaxCertSplit + 1];
+    for (uint32_t dir = 0; dir < 2; ++dir) {
+        uint32_t count = 0;
+        if (!hd::expand_chunk_walk(int(dir), X, Y, motions[c], eps, split, e, &count)) {
+            failed[c] = 1;
+            return;
+        }
+        const unsigned int at = atomicAdd(piece_count, count);
+        for (uint32_t k = 0; k < count; ++k) pieces[at + k] = CertPiece{c, dir, e[k]};
+    }
+}
+
+__global__ void __launch_bounds__(kTestThreads) piece_kernel(const CertPiece* pieces, unsigned int n,
+                                                             RoundCounters* rc, const hd::ChunkMotion* motions,
+                                                             const uint2* pair, const hd::GeomView* geoms,
+                                                             double eps, unsigned int* failed) {
+    unsigned long long my_ns = 0, my_max_ns = 0;
+    for (unsigned int i = atomicAdd(&rc->piece_next, 1u); i < n; i = atomicAdd(&rc->piece_next, 1u)) {
+        const CertPiece p = pieces[i];
+        // Another piece already refused it: nothing this one finds changes that.
+        if (*static_cast<volatile unsigned int*>(&failed[p.cert])) continue;
+        const unsigned long long t0 = global_ns();
+        if (!hd::run_chunk_walk(int(p.direction), geoms[pair[p.cert].x], geoms[pair[p.cert].y], motions[p.cert], eps,
+                                p.entry))
+            atomicExch(&failed[p.cert], 1u);
+        const unsigned long long dt = global_ns() - t0;
+        my_ns += dt;
+        my_max_ns = dt > my_max_ns ? dt : my_max_ns;
+    }
+    atomicAdd(&rc->piece_ns, my_ns);
+    atomicMax(&rc->piece_max_ns, my_max_ns);
+}
+
+__global__ void mark_kernel(const uint2* work, const unsigned int* certs, unsigned int n, RoundCounters* rc,
+                            const hd::PoseDesc* poses, const hd::MoveDesc* moves,
+                            const unsigned long long* item_base, const uint32_t* q1, const unsigned int* failed,
+                            uint8_t* status) {
+    const unsigned int c = blockIdx.x * blockDim.x + threadIdx.x;
+    if (c >= n || failed[c]) return;
+    atomicAdd(&rc->chunks_proven, 1ull);
+    const uint2 w = work[certs[c]];
+    const hd::MoveDesc& m = moves[poses[w.x].move];
+    const unsigned long long base = item_base[poses[w.x].move] + w.y;
+    for (uint32_t q = w.x + 1; q <= q1[c]; ++q) {
+        uint8_t& s = status[base + static_cast<unsigned long long>(q - m.first_pose) * m.num_others];
+        if (s == kUnknown) s = kShallow;
+    }
 }
 
 // A move's first colliding (pose, other part), its depth and the pose itself (action, s):
@@ -320,12 +399,107 @@ int persistent_blocks(Kernel kernel) {
     return std::max(1, sms * std::max(1, per_sm));
 }
 
+// Grows b to at least `bytes` (contents dropped).
+void reserve(DeviceBuffer& b, size_t bytes) {
+    if (b.bytes() < bytes) b = DeviceBuffer(std::max<size_t>(bytes, 16));
+}
+
+// Device scratch of the certificates of one round (kept across rounds).
+struct CertBuffers {
+    DeviceBuffer motions, pair, q1, failed, pieces;
+    void reserve_for(unsigned int n, uint32_t split) {
+        reserve(motions, sizeof(hd::ChunkMotion) * n);
+        reserve(pair, sizeof(uint2) * n);
+        reserve(q1, sizeof(uint32_t) * n);
+        reserve(failed, sizeof(unsigned int) * n);
+        reserve(pieces, sizeof(CertPiece) * size_t(n) * 2 * (split + 1));
+    }
+};
+
+// The n certificates whose motions, pairs and failed flags (0: to try) are in cb: splits them
+// into pieces and runs every piece; failed then says which hold. rc's piece counters must be 0.
+void run_certificates(unsigned int n, CertBuffers& cb, const hd::GeomView* d_geoms, double eps, uint32_t split,
+                      RoundCounters* rc, int piece_blocks) {
+    expand_kernel<<<blocks(n, 64), 64>>>(cb.motions.as<const hd::ChunkMotion>(), cb.pair.as<const uint2>(), n, d_geoms,
+                                         eps, split, cb.failed.as<unsigned int>(), cb.pieces.as<CertPiece>(),
+                                         &rc->piece_count);
+    CADMATE_CUDA_CHECK_LAUNCH(expand_kernel);
+    unsigned int pieces = 0;
+    CADMATE_CUDA_CHECK(cudaMemcpy(&pieces, &rc->piece_count, sizeof(pieces), cudaMemcpyDeviceToHost));
+    if (pieces == 0) return;
+    piece_kernel<<<piece_blocks, kTestThreads>>>(cb.pieces.as<const CertPiece>(), pieces, rc,
+                                                 cb.motions.as<const hd::ChunkMotion>(), cb.pair.as<const uint2>(),
+                                                 d_geoms, eps, cb.failed.as<unsigned int>());
+    CADMATE_CUDA_CHECK_LAUNCH(piece_kernel);
+}
+
 }  // namespace
 
 void set_geometry_cache_bytes(size_t bytes) {
     std::lock_guard<std::mutex> lock(g_cache_mutex);
     g_cache_bytes = bytes;
     g_cache.reset();
+}
+
+namespace {
+
+// Throws unless the strides decrease to 1 and the split is in range (`shown`: the setting as given).
+void check_tuning(const GpuSweepTuning& t, const std::string& shown) {
+    bool ok = !t.strides.empty() && t.strides.back() == 1 && t.cert_split >= 1 && t.cert_split <= kMaxCertSplit;
+    for (size_t i = 1; i < t.strides.size() && ok; ++i) ok = t.strides[i] < t.strides[i - 1];
+    if (!ok)
+        throw std::invalid_argument("GPU sweep tuning '" + shown + "': strides must decrease to 1 and the split must be 1.." +
+                                    std::to_string(kMaxCertSplit));
+}
+
+}  // namespace
+
+void set_sweep_tuning(const GpuSweepTuning& t) {
+    check_tuning(t, sweep_tuning_text(t));
+    std::lock_guard<std::mutex> lock(g_tuning_mutex);
+    g_tuning = t;
+    g_tuning_set = true;
+}
+
+GpuSweepTuning sweep_tuning() {
+    std::lock_guard<std::mutex> lock(g_tuning_mutex);
+    if (!g_tuning_set) {
+        g_tuning_set = true;  // once: a bad value throws now and the built-in setting stays
+        if (const char* env = std::getenv("CADMATE_GPU_SWEEP_TUNING"); env && *env) {
+            try {
+                g_tuning = parse_sweep_tuning(env);
+            } catch (const std::invalid_argument& e) {
+                throw std::invalid_argument(std::string("CADMATE_GPU_SWEEP_TUNING: ") + e.what());
+            }
+        }
+    }
+    return g_tuning;
+}
+
+GpuSweepTuning parse_sweep_tuning(const std::string& text) {
+    const size_t slash = text.find('/');
+    GpuSweepTuning t;
+    t.strides.clear();
+    bool ok = slash != std::string::npos;
+    for (size_t p = 0; ok && p < slash;) {
+        const size_t q = std::min(text.find(',', p), slash);
+        const std::string item = text.substr(p, q - p);
+        ok = !item.empty() && item.size() <= 9 && item.find_first_not_of("0123456789") == std::string::npos;
+        if (ok) t.strides.push_back(uint32_t(std::stoul(item)));
+        p = q + 1;
+    }
+    const std::string split = ok ? text.substr(slash + 1) : "";
+    ok = ok && !split.empty() && split.size() <= 3 && split.find_first_not_of("0123456789") == std::string::npos;
+    if (!ok) throw std::invalid_argument("GPU sweep tuning '" + text + "': want STRIDE,...,1/SPLIT");
+    t.cert_split = uint32_t(std::stoul(split));
+    check_tuning(t, text);
+    return t;
+}
+
+std::string sweep_tuning_text(const GpuSweepTuning& t) {
+    std::string out;
+    for (uint32_t x : t.strides) out += (out.empty() ? "" : ",") + std::to_string(x);
+    return out + "/" + std::to_string(t.cert_split);
 }
 
 std::vector<hd::PoseDesc> integrate_poses_cuda(FlatMoves& f, double step) {
@@ -341,14 +515,24 @@ std::vector<uint8_t> chunk_certificates_cuda(const std::shared_ptr<const PartGeo
                                              const std::vector<hd::ChunkMotion>& motions, double eps) {
     const auto dx = upload_geometry(X), dy = upload_geometry(Y);
     const uint32_t n = uint32_t(motions.size());
-    DeviceBuffer d_motions = DeviceBuffer::from(motions), d_out(std::max<uint32_t>(n, 1));
-    if (n) {
-        certify_motions_kernel<<<blocks(n, 64), 64>>>(dx->view, dy->view, d_motions.as<const hd::ChunkMotion>(), n, eps,
-                                                       d_out.as<uint8_t>());
-        CADMATE_CUDA_CHECK_LAUNCH(certify_motions_kernel);
-    }
     std::vector<uint8_t> out(n);
-    if (n) d_out.download(out.data(), n);
+    if (n == 0) return out;
+    const uint32_t split = sweep_tuning().cert_split;
+    CertBuffers cb;
+    cb.reserve_for(n, split);
+    cb.motions.upload(motions.data(), sizeof(hd::ChunkMotion) * n);
+    const std::vector<uint2> pair(n, make_uint2(0, 1));
+    cb.pair.upload(pair.data(), sizeof(uint2) * n);
+    cb.failed.fill_bytes(0, sizeof(unsigned int) * n);
+    const hd::GeomView views[2] = {dx->view, dy->view};
+    DeviceBuffer d_geoms(sizeof(views)), d_counters(sizeof(RoundCounters));
+    d_geoms.upload(views, sizeof(views));
+    d_counters.fill_bytes(0, sizeof(RoundCounters));
+    run_certificates(n, cb, d_geoms.as<const hd::GeomView>(), eps, split, d_counters.as<RoundCounters>(),
+                     persistent_blocks(piece_kernel));
+    std::vector<unsigned int> failed(n);
+    cb.failed.download(failed.data(), sizeof(unsigned int) * n);
+    for (uint32_t i = 0; i < n; ++i) out[i] = failed[i] ? 0 : 1;
     return out;
 }
 
@@ -374,6 +558,7 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
             stats->cache_misses += b.cache_misses, stats->rounds += b.rounds;
             stats->patches += b.patches, stats->shallow_tests += b.shallow_tests;
             stats->chunk_tries += b.chunk_tries, stats->chunks_proven += b.chunks_proven;
+            stats->round_stats.insert(stats->round_stats.end(), b.round_stats.begin(), b.round_stats.end());
         }
         return first;
     }
@@ -415,11 +600,14 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
 
     t0 = std::chrono::steady_clock::now();
     DeviceBuffer d_work, d_clearance, d_certs, d_counters(sizeof(RoundCounters));
+    CertBuffers cb;
     RoundCounters* rc = d_counters.as<RoundCounters>();
-    const int test_blocks = persistent_blocks(test_kernel), certify_blocks = persistent_blocks(certify_kernel);
+    const int test_blocks = persistent_blocks(test_kernel), piece_blocks = persistent_blocks(piece_kernel);
     const bool chunks = !opt.dense && opt.chunk_certificates;
-    for (uint32_t stride : {64u, 16u, 4u, 1u}) {
+    const GpuSweepTuning tuning = sweep_tuning();
+    for (uint32_t stride : tuning.strides) {
         if (P == 0) break;
+        const auto round_t0 = std::chrono::steady_clock::now();
         d_counters.fill_bytes(0, sizeof(RoundCounters));
         // Worst case every unresolved item of the stride's poses: at most I.
         const uint64_t cap = std::max<uint64_t>(I, 1);
@@ -454,15 +642,38 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
                                               d_item_base.as<const unsigned long long>(), d_status.as<uint8_t>());
         CADMATE_CUDA_CHECK_LAUNCH(cover_kernel);
         d_counters.download(&host, sizeof(host));
+        GpuRoundStats rs;
+        rs.stride = stride;
+        rs.items = n;
+        rs.test_ms = ms_since(round_t0);
+        const auto cert_t0 = std::chrono::steady_clock::now();
         if (host.cert_count > 0) {
-            certify_kernel<<<certify_blocks, kTestThreads>>>(
-                d_work.as<const uint2>(), d_certs.as<const unsigned int>(), host.cert_count, rc, stride,
+            const unsigned int nc = host.cert_count;
+            cb.reserve_for(nc, tuning.cert_split);
+            cert_motion_kernel<<<blocks(nc, 64), 64>>>(
+                d_work.as<const uint2>(), d_certs.as<const unsigned int>(), nc, rc, stride,
                 d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(), d_others.as<const hd::OtherDesc>(),
-                d_geoms.as<const hd::GeomView>(), d_actions.as<const double>(),
-                d_item_base.as<const unsigned long long>(), opt.eps, d_status.as<uint8_t>());
-            CADMATE_CUDA_CHECK_LAUNCH(certify_kernel);
+                d_actions.as<const double>(), cb.motions.as<hd::ChunkMotion>(), cb.pair.as<uint2>(),
+                cb.q1.as<uint32_t>(), cb.failed.as<unsigned int>());
+            CADMATE_CUDA_CHECK_LAUNCH(cert_motion_kernel);
+            run_certificates(nc, cb, d_geoms.as<const hd::GeomView>(), opt.eps, tuning.cert_split, rc, piece_blocks);
+            mark_kernel<<<blocks(nc, 128), 128>>>(d_work.as<const uint2>(), d_certs.as<const unsigned int>(), nc, rc,
+                                                  d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
+                                                  d_item_base.as<const unsigned long long>(), cb.q1.as<const uint32_t>(),
+                                                  cb.failed.as<const unsigned int>(), d_status.as<uint8_t>());
+            CADMATE_CUDA_CHECK_LAUNCH(mark_kernel);
             d_counters.download(&host, sizeof(host));
         }
+        rs.cert_ms = ms_since(cert_t0);
+        rs.shallow = host.shallow_tests;
+        rs.cert_tries = host.chunk_tries;
+        rs.cert_proven = host.chunks_proven;
+        rs.cert_pieces = host.piece_count;
+        rs.test_item_max_ms = 1e-6 * double(host.test_max_ns);
+        rs.test_item_sum_ms = 1e-6 * double(host.test_ns);
+        rs.piece_max_ms = 1e-6 * double(host.piece_max_ns);
+        rs.piece_sum_ms = 1e-6 * double(host.piece_ns);
+        st.round_stats.push_back(rs);
         st.patches += host.patches;
         st.shallow_tests += host.shallow_tests;
         st.chunk_tries += host.chunk_tries;

@@ -5,12 +5,23 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "sweep/flat_moves.hpp"
 #include "sweep/hd/hd_chunk_certificate.hpp"
 
 namespace cadmate::gpu {
+
+// One round of conservative advancement: its stride, the items it tested (shallow ones
+// among them), the time of the tests (select, test, cover) and of the certificates, and what
+// the items took on the GPU's threads: the sum and the longest one (a round is as long as its
+// longest item when few are left).
+struct GpuRoundStats {
+    uint32_t stride = 0;
+    uint64_t items = 0, shallow = 0, cert_tries = 0, cert_proven = 0, cert_pieces = 0;
+    double test_ms = 0, cert_ms = 0, test_item_max_ms = 0, test_item_sum_ms = 0, piece_max_ms = 0, piece_sum_ms = 0;
+};
 
 struct GpuSweepStats {
     double upload_ms = 0, integrate_ms = 0, sweep_ms = 0, download_ms = 0;
@@ -19,7 +30,27 @@ struct GpuSweepStats {
     // tested = full pair tests + shallow_tests (items a chunk certificate covers).
     uint64_t patches = 0, shallow_tests = 0, chunk_tries = 0, chunks_proven = 0;
     int rounds = 0;
+    std::vector<GpuRoundStats> round_stats;
 };
+
+// How the GPU sweep schedules its work. Results do not depend on it (the parity tests run
+// several settings against the CPU); speed does.
+struct GpuSweepTuning {
+    // Pose strides of the rounds: decreasing, the last 1. A round tests the unresolved items at
+    // multiples of its stride and certifies chunks up to the next multiple.
+    std::vector<uint32_t> strides = {1024, 256, 64, 16, 4, 1};
+    // Pieces each direction of a certificate is split into (1..64; 1: one thread walks it all).
+    uint32_t cert_split = 16;
+};
+// Throws std::invalid_argument on strides that do not decrease to 1 or a split out of range.
+void set_sweep_tuning(const GpuSweepTuning& tuning);
+// The setting in force: the built-in one, or CADMATE_GPU_SWEEP_TUNING's when the process
+// starts with it set (for benchmarks; a malformed value throws at the first sweep), or the
+// last set_sweep_tuning's.
+GpuSweepTuning sweep_tuning();
+// "1024,256,64,16,4,1/16" (strides / split) <-> a tuning; parse throws std::invalid_argument.
+GpuSweepTuning parse_sweep_tuning(const std::string& text);
+std::string sweep_tuning_text(const GpuSweepTuning& tuning);
 
 // Bound on the geometry kept on the GPU between batches (an LRU by assembly and part).
 void set_geometry_cache_bytes(size_t bytes);

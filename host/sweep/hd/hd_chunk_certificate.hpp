@@ -172,22 +172,46 @@ CADMATE_HD bool quickly_apart(const V3 p[3], const SweptTri& s, double r) {
     return apart_on(cross(p[1] - p[0], p[2] - p[0]), p, q, r) || apart_on(cross(q[1] - q[0], q[2] - q[0]), p, q, r);
 }
 
-// Walks the BVH of `walked`: ball(node, &reach) gives a point in `other`'s frame and a reach
-// that holds the node's surface all chunk long. An inner node that other's surface stays beyond
-// (capped query first; the true closest point only for the side) is outside at every s, or,
-// wholly inside, no proof; every leaf reached must pass leaf(node, its point).
+// A node still to visit in walk_near, with the nearest triangle of the other part that its
+// parent's query found (UINT32_MAX: none): it caps the node's own query.
+struct WalkEntry {
+    uint32_t node = 0, near = UINT32_MAX;
+};
+
+// One inner node of walk_near, its ball (x, reach) in other's frame: -1 no proof (wholly
+// inside), 0 decided (other's surface stays beyond: outside at every s), 1 its children are
+// to visit, carrying *hit. An inner node that other's surface stays beyond (capped query
+// first; the true closest point only for the side) is outside at every s.
+CADMATE_HD int walk_inner(const GeomView& other, V3 x, double reach, uint32_t parent_hit, uint32_t* hit_tri) {
+    Hit hit = closest_point(other, x, reach);
+    if (hit.tri != UINT32_MAX) {
+        *hit_tri = hit.tri;
+        return 1;
+    }
+    if (parent_hit != UINT32_MAX) {
+        const double cap = point_triangle_distance(x, vert(other, parent_hit, 0), vert(other, parent_hit, 1),
+                                                   vert(other, parent_hit, 2));
+        hit = closest_point(other, x, cap * (1.0 + 1e-9) + 1e-300);
+    }
+    if (hit.tri == UINT32_MAX) hit = closest_point(other, x);
+    return inside_given_closest(other, x, hit) ? -1 : 0;
+}
+
+// Walks the BVH of `walked` from `from` (the root: the whole walk): ball(node, &reach) gives
+// a point in `other`'s frame and a reach that holds the node's surface all chunk long; inner
+// nodes go through walk_inner; every leaf reached must pass leaf(node, its point).
 template <class Ball, class Leaf>
-CADMATE_HD bool walk_near(const GeomView& walked, const GeomView& other, Ball&& ball, Leaf&& leaf) {
+CADMATE_HD bool walk_near(const GeomView& walked, const GeomView& other, Ball&& ball, Leaf&& leaf,
+                          WalkEntry from = WalkEntry{}) {
     // Each entry carries its parent's nearest triangle of other: its distance from the node's
     // point caps the side query (the closest point is no farther), which then prunes from the
     // start instead of searching the whole of other.
     uint32_t stack[kBvhStack], near[kBvhStack];
     int sp = 0;
-    stack[sp] = 0, near[sp++] = UINT32_MAX;
+    stack[sp] = from.node, near[sp++] = from.near;
     while (sp > 0) {
         --sp;
         const BvhNode& n = walked.nodes[stack[sp]];
-        const uint32_t parent_hit = near[sp];
         double reach;
         const V3 x = ball(n, &reach);
         // A leaf lists the other surface near it anyway (and takes its hint from that list):
@@ -196,21 +220,49 @@ CADMATE_HD bool walk_near(const GeomView& walked, const GeomView& other, Ball&& 
             if (!leaf(n, x)) return false;
             continue;
         }
-        Hit hit = closest_point(other, x, reach);
-        if (hit.tri == UINT32_MAX) {
-            if (parent_hit != UINT32_MAX) {
-                const double cap = point_triangle_distance(x, vert(other, parent_hit, 0), vert(other, parent_hit, 1),
-                                                           vert(other, parent_hit, 2));
-                hit = closest_point(other, x, cap * (1.0 + 1e-9) + 1e-300);
-            }
-            if (hit.tri == UINT32_MAX) hit = closest_point(other, x);
-            if (inside_given_closest(other, x, hit)) return false;  // wholly inside: no proof
-            continue;                                                // wholly outside at every s
-        }
-        if (sp + 2 > kBvhStack) return false;
-        stack[sp] = n.first, near[sp++] = hit.tri;
-        stack[sp] = n.first + 1, near[sp++] = hit.tri;
+        uint32_t hit = UINT32_MAX;
+        const int verdict = walk_inner(other, x, reach, near[sp], &hit);
+        if (verdict < 0) return false;
+        if (verdict == 0) continue;
+        if (sp + 2 > kBvhStack) return false;  // cannot happen: the builder's depth is <= 64
+        stack[sp] = n.first, near[sp++] = hit;
+        stack[sp] = n.first + 1, near[sp++] = hit;
     }
+    return true;
+}
+
+// Splits walk_near's walk into entries that run apart (the GPU gives each its own thread).
+// Each entry's verdict depends on that entry alone, so the walk holds iff walk_near holds
+// from every entry, in any order. Visits inner nodes breadth first until at least `want`
+// entries (leaves among them) are pending or only leaves are; out holds want + 1 entries.
+// false: the walk already failed (an inner node wholly inside); *count 0: already proven.
+template <class Ball>
+CADMATE_HD bool expand_near(const GeomView& walked, const GeomView& other, Ball&& ball, uint32_t want,
+                            WalkEntry* out, uint32_t* count) {
+    uint32_t n = 1, head = 0, leaves_in_a_row = 0;
+    out[0] = WalkEntry{};
+    while (n > 0 && n < want && leaves_in_a_row < n) {
+        if (head >= n) head = 0;
+        const WalkEntry e = out[head];
+        const BvhNode& node = walked.nodes[e.node];
+        if (node.leaf()) {
+            ++head, ++leaves_in_a_row;
+            continue;
+        }
+        leaves_in_a_row = 0;
+        double reach;
+        const V3 x = ball(node, &reach);
+        uint32_t hit = UINT32_MAX;
+        const int verdict = walk_inner(other, x, reach, e.near, &hit);
+        if (verdict < 0) return false;
+        if (verdict == 0) {
+            out[head] = out[--n];
+            continue;
+        }
+        out[head++] = WalkEntry{node.first, hit};
+        out[n++] = WalkEntry{node.first + 1, hit};
+    }
+    *count = n;
     return true;
 }
 
@@ -277,19 +329,26 @@ public:
     CADMATE_HD MovingInFixed(const GeomView& X, const GeomView& Y, const ChunkMotion& m, double shift)
         : X_(X), Y_(Y), m_(m), shift_(shift) {}
 
-    CADMATE_HD bool run() {
-        return walk_near(X_, Y_, [&](const BvhNode& n, double* reach) {
-            const V3 lo{n.lo[0], n.lo[1], n.lo[2]}, hi{n.hi[0], n.hi[1], n.hi[2]};
-            const V3 c = 0.5 * (lo + hi);
-            const V3 c0 = m_.R0 * c + m_.t0, c1 = m_.R1 * c + m_.t1;
-            // Every surface point of the node, at every s, lies within rho + mu of the segment
-            // c0-c1 (rigid motion keeps it within rho of the centre at both ends).
-            *reach = 0.5 * norm(c1 - c0) + 0.5 * norm(hi - lo) + m_.mu;
-            return 0.5 * (c0 + c1);
-        }, [&](const BvhNode& n, V3 x) { return leaf(n, x); });
+    // The walk from `from` (the root: the whole direction); expand: expand_near's split.
+    CADMATE_HD bool run(WalkEntry from = WalkEntry{}) {
+        return walk_near(X_, Y_, [&](const BvhNode& n, double* reach) { return ball(n, reach); },
+                         [&](const BvhNode& n, V3 x) { return leaf(n, x); }, from);
+    }
+    CADMATE_HD bool expand(uint32_t want, WalkEntry* out, uint32_t* count) {
+        return expand_near(X_, Y_, [&](const BvhNode& n, double* reach) { return ball(n, reach); }, want, out, count);
     }
 
 private:
+    CADMATE_HD V3 ball(const BvhNode& n, double* reach) const {
+        const V3 lo{n.lo[0], n.lo[1], n.lo[2]}, hi{n.hi[0], n.hi[1], n.hi[2]};
+        const V3 c = 0.5 * (lo + hi);
+        const V3 c0 = m_.R0 * c + m_.t0, c1 = m_.R1 * c + m_.t1;
+        // Every surface point of the node, at every s, lies within rho + mu of the segment
+        // c0-c1 (rigid motion keeps it within rho of the centre at both ends).
+        *reach = 0.5 * norm(c1 - c0) + 0.5 * norm(hi - lo) + m_.mu;
+        return 0.5 * (c0 + c1);
+    }
+
     CADMATE_HD bool leaf(const BvhNode& n, V3 x) {
         if (n.count > kMaxLeaf) return false;
         const uint32_t* tris = X_.prims + n.first;
@@ -379,17 +438,23 @@ public:
                              SweptCache* cache)
         : X_(X), Y_(Y), m_(m), shift_(shift), R0t_(transpose(m.R0)), cache_(cache) {}
 
-    CADMATE_HD bool run() {
-        return walk_near(Y_, X_, [&](const BvhNode& n, double* reach) {
-            const V3 lo{n.lo[0], n.lo[1], n.lo[2]}, hi{n.hi[0], n.hi[1], n.hi[2]};
-            // X's surface moves at most `travel` from its place at s0, so a ball farther than
-            // rho + travel from it at s0 never meets it in the chunk and keeps its side.
-            *reach = 0.5 * norm(hi - lo) + m_.travel;
-            return to_moving(0.5 * (lo + hi));
-        }, [&](const BvhNode& n, V3 x) { return leaf(n, x); });
+    CADMATE_HD bool run(WalkEntry from = WalkEntry{}) {
+        return walk_near(Y_, X_, [&](const BvhNode& n, double* reach) { return ball(n, reach); },
+                         [&](const BvhNode& n, V3 x) { return leaf(n, x); }, from);
+    }
+    CADMATE_HD bool expand(uint32_t want, WalkEntry* out, uint32_t* count) {
+        return expand_near(Y_, X_, [&](const BvhNode& n, double* reach) { return ball(n, reach); }, want, out, count);
     }
 
 private:
+    CADMATE_HD V3 ball(const BvhNode& n, double* reach) const {
+        const V3 lo{n.lo[0], n.lo[1], n.lo[2]}, hi{n.hi[0], n.hi[1], n.hi[2]};
+        // X's surface moves at most `travel` from its place at s0, so a ball farther than
+        // rho + travel from it at s0 never meets it in the chunk and keeps its side.
+        *reach = 0.5 * norm(hi - lo) + m_.travel;
+        return to_moving(0.5 * (lo + hi));
+    }
+
     CADMATE_HD V3 to_moving(V3 y) const { return R0t_ * (y - m_.t0); }  // Y's frame -> X-local at s0
 
     // X's nodes and triangles over the chunk: from the cache when there is one (every leaf of
@@ -501,15 +566,20 @@ private:
     uint32_t near_count_ = 0;
 };
 
-
 }  // namespace chunk_detail
+
+using chunk_detail::WalkEntry;
+
+// Constant sides off the surface need integer winding numbers.
+CADMATE_HD bool chunk_certificate_applies(const GeomView& X, const GeomView& Y) {
+    return X.integer_winding && Y.integer_winding && X.num_tri > 0 && Y.num_tri > 0;
+}
 
 // true: the claim above holds over the chunk (both directions). eps: the sweep's tolerance;
 // cache: nullptr or a SweptCache sized for X whose stamp no entry holds yet.
 CADMATE_HD bool surfaces_shallow_over_chunk(const GeomView& X, const GeomView& Y, const ChunkMotion& m, double eps,
                                             SweptCache* cache) {
-    // Constant sides off the surface need integer winding numbers.
-    if (!X.integer_winding || !Y.integer_winding || X.num_tri == 0 || Y.num_tri == 0) return false;
+    if (!chunk_certificate_applies(X, Y)) return false;
     const double shift = kChunkShift * eps;
     // One direction at a time (each holds a near list of kMaxNear triangles).
     {
@@ -518,6 +588,23 @@ CADMATE_HD bool surfaces_shallow_over_chunk(const GeomView& X, const GeomView& Y
     }
     chunk_detail::FixedInMoving b(X, Y, m, shift, cache);
     return b.run();
+}
+
+// The same claim in pieces that run apart (the GPU's threads): direction 0 walks X's surface
+// against Y (MovingInFixed), 1 Y's against X (FixedInMoving). The certificate holds iff
+// chunk_certificate_applies, expand_chunk_walk succeeds for both directions, and
+// run_chunk_walk holds for every entry it gives: the same verdict as
+// surfaces_shallow_over_chunk, whatever order the pieces run in. out: want + 1 entries.
+CADMATE_HD bool expand_chunk_walk(int direction, const GeomView& X, const GeomView& Y, const ChunkMotion& m,
+                                  double eps, uint32_t want, WalkEntry* out, uint32_t* count) {
+    if (direction == 0) return chunk_detail::MovingInFixed(X, Y, m, kChunkShift * eps).expand(want, out, count);
+    return chunk_detail::FixedInMoving(X, Y, m, kChunkShift * eps, nullptr).expand(want, out, count);
+}
+
+CADMATE_HD bool run_chunk_walk(int direction, const GeomView& X, const GeomView& Y, const ChunkMotion& m, double eps,
+                               WalkEntry from) {
+    if (direction == 0) return chunk_detail::MovingInFixed(X, Y, m, kChunkShift * eps).run(from);
+    return chunk_detail::FixedInMoving(X, Y, m, kChunkShift * eps, nullptr).run(from);
 }
 
 }  // namespace cadmate::hd
