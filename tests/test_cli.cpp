@@ -13,6 +13,7 @@
 
 #include "cli_runner.hpp"
 #include "data/dataset_io.hpp"
+#include "device/device_select.hpp"
 #include "data/embedded_default.hpp"
 
 namespace fs = std::filesystem;
@@ -133,5 +134,35 @@ TEST(Cli, CollisionsOnSaysSoAndKeepsGroundTruthClear) {
     EXPECT_DOUBLE_EQ(out[0]["step"].get<double>(), 0.01);  // default step = eps
     EXPECT_DOUBLE_EQ(out[0]["collision_free"].get<double>(), 1.0);
     for (const auto& p : out[0]["parts"]) EXPECT_FALSE(p["collided"].get<bool>());
+    fs::remove_all(dir);
+}
+
+// `reward --device auto` sweeps on the CPU (the GPU sweep is slower on every measured
+// workload, docs/gpu.md); `--device cuda` on a machine with a GPU sweeps there, with the
+// same result lines. "Gpu" in the name: the device machine's GPU stage runs it, where auto
+// has a GPU to pass over.
+TEST(ScoringDeviceGpu, AutoSweepsOnTheCpuAndCudaGivesTheSameLines) {
+    const fs::path dir = temp_dir("auto");
+    ASSERT_EQ(run_cli("synth --out " + (dir / "ds").string() + " --count 2 --parts 3-4 --seed 5 --segments 8").status, 0);
+    const cadmate::Dataset ds = cadmate::load_dataset((dir / "ds").string());
+    std::ofstream f(dir / "r.jsonl");
+    for (const auto& a : ds.assemblies)
+        f << json{{"assembly", a.id}, {"mode", "plain"}, {"text", cadmate::gt_plain_text(a)}}.dump() << "\n";
+    f.close();
+    const std::string common =
+        "reward --collisions on --dataset " + (dir / "ds").string() + " --rollouts " + (dir / "r.jsonl").string();
+    const auto stderr_of = [&](const std::string& log) {
+        std::ifstream in(fs::temp_directory_path() / (log + "-" + std::to_string(::getpid()) + ".err"));
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    };
+    const CliRun on_auto = cadmate::test::run_cli("--log-level info " + common + " --device auto", "cadmate-auto-device");
+    ASSERT_EQ(on_auto.status, 0);
+    EXPECT_NE(stderr_of("cadmate-auto-device").find("device: cpu (auto requested)"), std::string::npos);
+    if (cadmate::cuda_gpus() > 0) {
+        const CliRun on_cuda = cadmate::test::run_cli("--log-level info " + common + " --device cuda", "cadmate-cuda-device");
+        ASSERT_EQ(on_cuda.status, 0);
+        EXPECT_NE(stderr_of("cadmate-cuda-device").find("collision sweeps on the GPU"), std::string::npos);
+        EXPECT_EQ(on_cuda.out, on_auto.out);
+    }
     fs::remove_all(dir);
 }

@@ -105,7 +105,10 @@ __global__ void select_kernel(const hd::PoseDesc* poses, uint32_t num_poses, con
     }
 }
 
-__global__ void __launch_bounds__(kTestThreads) test_kernel(const uint2* work, unsigned int n, RoundCounters* rc,
+// MinBlocks: blocks of kTestThreads an SM must hold (1: the compiler's choice, 255 registers
+// a thread; 8: at most 128, more warps to hide latency with, more spills); GpuSweepTuning.
+template <int MinBlocks>
+__global__ void __launch_bounds__(kTestThreads, MinBlocks) test_kernel(const uint2* work, unsigned int n, RoundCounters* rc,
                                                             const hd::PoseDesc* poses, const hd::MoveDesc* moves,
                                                             const hd::OtherDesc* others, const hd::GeomView* geoms,
                                                             const unsigned long long* item_base, double eps,
@@ -238,7 +241,8 @@ __global__ void expand_kernel(const hd::ChunkMotion* motions, const uint2* pair,
     }
 }
 
-__global__ void __launch_bounds__(kTestThreads) piece_kernel(const CertPiece* pieces, unsigned int n,
+template <int MinBlocks>
+__global__ void __launch_bounds__(kTestThreads, MinBlocks) piece_kernel(const CertPiece* pieces, unsigned int n,
                                                              RoundCounters* rc, const hd::ChunkMotion* motions,
                                                              const uint2* pair, const hd::GeomView* geoms,
                                                              double eps, unsigned int* failed) {
@@ -418,8 +422,9 @@ struct CertBuffers {
 
 // The n certificates whose motions, pairs and failed flags (0: to try) are in cb: splits them
 // into pieces and runs every piece; failed then says which hold. rc's piece counters must be 0.
+template <int MinBlocks>
 void run_certificates(unsigned int n, CertBuffers& cb, const hd::GeomView* d_geoms, double eps, uint32_t split,
-                      RoundCounters* rc, int piece_blocks) {
+                      RoundCounters* rc) {
     expand_kernel<<<blocks(n, 64), 64>>>(cb.motions.as<const hd::ChunkMotion>(), cb.pair.as<const uint2>(), n, d_geoms,
                                          eps, split, cb.failed.as<unsigned int>(), cb.pieces.as<CertPiece>(),
                                          &rc->piece_count);
@@ -427,10 +432,10 @@ void run_certificates(unsigned int n, CertBuffers& cb, const hd::GeomView* d_geo
     unsigned int pieces = 0;
     CADMATE_CUDA_CHECK(cudaMemcpy(&pieces, &rc->piece_count, sizeof(pieces), cudaMemcpyDeviceToHost));
     if (pieces == 0) return;
-    piece_kernel<<<piece_blocks, kTestThreads>>>(cb.pieces.as<const CertPiece>(), pieces, rc,
+    piece_kernel<MinBlocks><<<persistent_blocks(piece_kernel<MinBlocks>), kTestThreads>>>(cb.pieces.as<const CertPiece>(), pieces, rc,
                                                  cb.motions.as<const hd::ChunkMotion>(), cb.pair.as<const uint2>(),
                                                  d_geoms, eps, cb.failed.as<unsigned int>());
-    CADMATE_CUDA_CHECK_LAUNCH(piece_kernel);
+    CADMATE_CUDA_CHECK_LAUNCH(piece_kernel<MinBlocks>);
 }
 
 }  // namespace
@@ -445,11 +450,12 @@ namespace {
 
 // Throws unless the strides decrease to 1 and the split is in range (`shown`: the setting as given).
 void check_tuning(const GpuSweepTuning& t, const std::string& shown) {
-    bool ok = !t.strides.empty() && t.strides.back() == 1 && t.cert_split >= 1 && t.cert_split <= kMaxCertSplit;
+    bool ok = !t.strides.empty() && t.strides.back() == 1 && t.cert_split >= 1 && t.cert_split <= kMaxCertSplit &&
+              (t.test_min_blocks == 1 || t.test_min_blocks == 8);
     for (size_t i = 1; i < t.strides.size() && ok; ++i) ok = t.strides[i] < t.strides[i - 1];
     if (!ok)
-        throw std::invalid_argument("GPU sweep tuning '" + shown + "': strides must decrease to 1 and the split must be 1.." +
-                                    std::to_string(kMaxCertSplit));
+        throw std::invalid_argument("GPU sweep tuning '" + shown + "': strides must decrease to 1, the split must be 1.." +
+                                    std::to_string(kMaxCertSplit) + " and the blocks an SM holds 1 or 8");
 }
 
 }  // namespace
@@ -477,21 +483,28 @@ GpuSweepTuning sweep_tuning() {
 }
 
 GpuSweepTuning parse_sweep_tuning(const std::string& text) {
+    // STRIDE,...,1/SPLIT[/BLOCKS]: digits only in every number.
+    const auto number = [](const std::string& x, size_t max_digits) {
+        return !x.empty() && x.size() <= max_digits && x.find_first_not_of("0123456789") == std::string::npos;
+    };
     const size_t slash = text.find('/');
+    const size_t slash2 = slash == std::string::npos ? slash : text.find('/', slash + 1);
     GpuSweepTuning t;
     t.strides.clear();
     bool ok = slash != std::string::npos;
     for (size_t p = 0; ok && p < slash;) {
         const size_t q = std::min(text.find(',', p), slash);
         const std::string item = text.substr(p, q - p);
-        ok = !item.empty() && item.size() <= 9 && item.find_first_not_of("0123456789") == std::string::npos;
+        ok = number(item, 9);
         if (ok) t.strides.push_back(uint32_t(std::stoul(item)));
         p = q + 1;
     }
-    const std::string split = ok ? text.substr(slash + 1) : "";
-    ok = ok && !split.empty() && split.size() <= 3 && split.find_first_not_of("0123456789") == std::string::npos;
-    if (!ok) throw std::invalid_argument("GPU sweep tuning '" + text + "': want STRIDE,...,1/SPLIT");
+    const std::string split = ok ? text.substr(slash + 1, slash2 == std::string::npos ? std::string::npos : slash2 - slash - 1) : "";
+    const std::string blocks = ok && slash2 != std::string::npos ? text.substr(slash2 + 1) : "1";
+    ok = ok && number(split, 3) && number(blocks, 2);
+    if (!ok) throw std::invalid_argument("GPU sweep tuning '" + text + "': want STRIDE,...,1/SPLIT[/BLOCKS]");
     t.cert_split = uint32_t(std::stoul(split));
+    t.test_min_blocks = uint32_t(std::stoul(blocks));
     check_tuning(t, text);
     return t;
 }
@@ -499,7 +512,8 @@ GpuSweepTuning parse_sweep_tuning(const std::string& text) {
 std::string sweep_tuning_text(const GpuSweepTuning& t) {
     std::string out;
     for (uint32_t x : t.strides) out += (out.empty() ? "" : ",") + std::to_string(x);
-    return out + "/" + std::to_string(t.cert_split);
+    out += "/" + std::to_string(t.cert_split);
+    return t.test_min_blocks == 1 ? out : out + "/" + std::to_string(t.test_min_blocks);
 }
 
 std::vector<hd::PoseDesc> integrate_poses_cuda(FlatMoves& f, double step) {
@@ -528,8 +542,10 @@ std::vector<uint8_t> chunk_certificates_cuda(const std::shared_ptr<const PartGeo
     DeviceBuffer d_geoms(sizeof(views)), d_counters(sizeof(RoundCounters));
     d_geoms.upload(views, sizeof(views));
     d_counters.fill_bytes(0, sizeof(RoundCounters));
-    run_certificates(n, cb, d_geoms.as<const hd::GeomView>(), eps, split, d_counters.as<RoundCounters>(),
-                     persistent_blocks(piece_kernel));
+    if (sweep_tuning().test_min_blocks == 8)
+        run_certificates<8>(n, cb, d_geoms.as<const hd::GeomView>(), eps, split, d_counters.as<RoundCounters>());
+    else
+        run_certificates<1>(n, cb, d_geoms.as<const hd::GeomView>(), eps, split, d_counters.as<RoundCounters>());
     std::vector<unsigned int> failed(n);
     cb.failed.download(failed.data(), sizeof(unsigned int) * n);
     for (uint32_t i = 0; i < n; ++i) out[i] = failed[i] ? 0 : 1;
@@ -602,9 +618,11 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
     DeviceBuffer d_work, d_clearance, d_certs, d_counters(sizeof(RoundCounters));
     CertBuffers cb;
     RoundCounters* rc = d_counters.as<RoundCounters>();
-    const int test_blocks = persistent_blocks(test_kernel), piece_blocks = persistent_blocks(piece_kernel);
     const bool chunks = !opt.dense && opt.chunk_certificates;
     const GpuSweepTuning tuning = sweep_tuning();
+    const bool compact = tuning.test_min_blocks == 8;
+    const auto test = compact ? test_kernel<8> : test_kernel<1>;
+    const int test_blocks = persistent_blocks(test);
     for (uint32_t stride : tuning.strides) {
         if (P == 0) break;
         const auto round_t0 = std::chrono::steady_clock::now();
@@ -630,13 +648,13 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
         st.tested += n;
         // The last round has no poses left between its own to certify.
         const bool certify = chunks && stride > 1;
-        test_kernel<<<test_blocks, kTestThreads>>>(
+        test<<<test_blocks, kTestThreads>>>(
             d_work.as<const uint2>(), n, rc, d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
             d_others.as<const hd::OtherDesc>(), d_geoms.as<const hd::GeomView>(),
             d_item_base.as<const unsigned long long>(), opt.eps, opt.eps / 4, certify, d_status.as<uint8_t>(),
             d_depth.as<double>(), d_clearance.as<double>(), d_first_hit.as<unsigned long long>(),
             d_certs.as<unsigned int>());
-        CADMATE_CUDA_CHECK_LAUNCH(test_kernel);
+        CADMATE_CUDA_CHECK_LAUNCH(test);
         cover_kernel<<<blocks(n, 128), 128>>>(d_work.as<const uint2>(), n, d_clearance.as<const double>(),
                                               d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
                                               d_item_base.as<const unsigned long long>(), d_status.as<uint8_t>());
@@ -656,7 +674,10 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
                 d_actions.as<const double>(), cb.motions.as<hd::ChunkMotion>(), cb.pair.as<uint2>(),
                 cb.q1.as<uint32_t>(), cb.failed.as<unsigned int>());
             CADMATE_CUDA_CHECK_LAUNCH(cert_motion_kernel);
-            run_certificates(nc, cb, d_geoms.as<const hd::GeomView>(), opt.eps, tuning.cert_split, rc, piece_blocks);
+            if (compact)
+                run_certificates<8>(nc, cb, d_geoms.as<const hd::GeomView>(), opt.eps, tuning.cert_split, rc);
+            else
+                run_certificates<1>(nc, cb, d_geoms.as<const hd::GeomView>(), opt.eps, tuning.cert_split, rc);
             mark_kernel<<<blocks(nc, 128), 128>>>(d_work.as<const uint2>(), d_certs.as<const unsigned int>(), nc, rc,
                                                   d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
                                                   d_item_base.as<const unsigned long long>(), cb.q1.as<const uint32_t>(),

@@ -41,6 +41,9 @@ struct GpuSweepTuning {
     std::vector<uint32_t> strides = {1024, 256, 64, 16, 4, 1};
     // Pieces each direction of a certificate is split into (1..64; 1: one thread walks it all).
     uint32_t cert_split = 16;
+    // Blocks of the pair-test and certificate kernels an SM must hold: 1 (the compiler's
+    // choice: 255 registers a thread, 8 warps an SM) or 8 (128 registers, 16 warps, spills).
+    uint32_t test_min_blocks = 1;
 };
 // Throws std::invalid_argument on strides that do not decrease to 1 or a split out of range.
 void set_sweep_tuning(const GpuSweepTuning& tuning);
@@ -48,7 +51,8 @@ void set_sweep_tuning(const GpuSweepTuning& tuning);
 // starts with it set (for benchmarks; a malformed value throws at the first sweep), or the
 // last set_sweep_tuning's.
 GpuSweepTuning sweep_tuning();
-// "1024,256,64,16,4,1/16" (strides / split) <-> a tuning; parse throws std::invalid_argument.
+// "1024,256,64,16,4,1/16[/8]" (strides / split [/ blocks an SM holds]) <-> a tuning; parse
+// throws std::invalid_argument.
 GpuSweepTuning parse_sweep_tuning(const std::string& text);
 std::string sweep_tuning_text(const GpuSweepTuning& tuning);
 
