@@ -83,6 +83,8 @@ stage_env() {
 
 # TESTS_TIMEOUT (seconds, default 900): a stuck test must not eat the stages after it.
 stage_tests() {
+  # The CLI tests among them run the bundle's binary, not the build machine's path.
+  export CADMATE_CLI="$BIN/cadmate"
   run gpu_tests timeout "${TESTS_TIMEOUT:-900}" "$BIN/cadmate_tests" --gtest_filter="$GPU_FILTER"
 }
 

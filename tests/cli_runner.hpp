@@ -1,4 +1,5 @@
-// Runs the built `cadmate` binary (CADMATE_CLI_PATH) with stdout captured, for the CLI tests;
+// Runs the built `cadmate` binary (CADMATE_CLI_PATH, or $CADMATE_CLI where the binary was
+// moved: the device machine's bundle) with stdout captured, for the CLI tests;
 // stderr goes to a per-process file in the temp directory (named by `log`), for diagnostics.
 #pragma once
 
@@ -7,6 +8,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -33,7 +35,8 @@ struct CliRun {
 inline CliRun run_cli(const std::string& args, const std::string& log = "cadmate-cli-test") {
     const std::filesystem::path err =
         std::filesystem::temp_directory_path() / (log + "-" + std::to_string(::getpid()) + ".err");
-    const std::string cmd = std::string(CADMATE_CLI_PATH) + " " + args + " 2>>" + err.string();
+    const char* moved = std::getenv("CADMATE_CLI");
+    const std::string cmd = std::string(moved && *moved ? moved : CADMATE_CLI_PATH) + " " + args + " 2>>" + err.string();
     CliRun r;
     FILE* p = popen(cmd.c_str(), "r");
     if (!p) return r;

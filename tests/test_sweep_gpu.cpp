@@ -91,15 +91,18 @@ void expect_same(const TurnCollision& cpu, const TurnCollision& gpu, size_t i) {
 
 #if defined(CADMATE_HAVE_CUDA)
 // GPU schedules to compare with the CPU (results must not depend on them): the built-in one,
-// the rounds of the twenty-third session without split certificates, and a fine split with
-// long first strides in the kernels of 128 registers.
+// the rounds of the twenty-third session without split certificates or deferred tests, and
+// a fine split with long first strides in the kernels of 128 registers, deferring every test
+// that runs past 1 ms to the CPU.
 std::vector<gpu::GpuSweepTuning> tunings() {
     gpu::GpuSweepTuning plain, fine;
     plain.strides = {64, 16, 4, 1};
     plain.cert_split = 1;
+    plain.defer_ms = 0;  // every test on the GPU
     fine.strides = {4096, 512, 32, 2, 1};
     fine.cert_split = 64;
     fine.test_min_blocks = 8;
+    fine.defer_ms = 1;  // many tests given up and run again on the CPU
     return {gpu::GpuSweepTuning{}, plain, fine};
 }
 
@@ -395,14 +398,20 @@ TEST(GpuSweepTuning, TextRoundTripsAndBadSettingsAreRefused) {
     const gpu::GpuSweepTuning t = gpu::parse_sweep_tuning("1024,256,64,16,4,1/16");
     EXPECT_EQ(t.strides, (std::vector<uint32_t>{1024, 256, 64, 16, 4, 1}));
     EXPECT_EQ(t.cert_split, 16u);
-    EXPECT_EQ(gpu::sweep_tuning_text(t), "1024,256,64,16,4,1/16");
     EXPECT_EQ(t.test_min_blocks, 1u);
-    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("1/1")), "1/1");
-    EXPECT_EQ(gpu::parse_sweep_tuning("64,1/4/8").test_min_blocks, 8u);
-    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("64,1/4/8")), "64,1/4/8");
+    EXPECT_EQ(t.defer_ms, 20u);  // the defaults for the fields left out
+    EXPECT_EQ(gpu::sweep_tuning_text(t), "1024,256,64,16,4,1/16/1/20");
+    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("1/1")), "1/1/1/20");
+    const gpu::GpuSweepTuning all = gpu::parse_sweep_tuning("64,1/4/8/0");
+    EXPECT_EQ(all.test_min_blocks, 8u);
+    EXPECT_EQ(all.defer_ms, 0u);
+    EXPECT_EQ(gpu::sweep_tuning_text(all), "64,1/4/8/0");
+    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning(gpu::sweep_tuning_text(gpu::GpuSweepTuning{}))),
+              gpu::sweep_tuning_text(gpu::GpuSweepTuning{}));
     for (const char* bad : {"", "64,16,4,1", "64,16,4/8", "64,16,4,1/0", "64,16,4,1/65", "16,64,1/4", "64,64,1/4",
                             "64,,1/4", "64,-4,1/4", "64,16,1/x", "1e3,1/4", "9999999999,1/4", "64,16,4,1/16/2",
-                            "64,16,4,1/16/", "64,16,4,1/16/8/8", "64,16,4,1//8"}) {
+                            "64,16,4,1/16/", "64,16,4,1/16/8/8/8", "64,16,4,1//8", "64,1/4/1/60001",
+                            "64,1/4/1/-1", "64,1/4/1/1234567"}) {
         try {
             gpu::parse_sweep_tuning(bad);
             ADD_FAILURE() << "accepted '" << bad << "'";

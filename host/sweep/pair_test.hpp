@@ -28,4 +28,9 @@ namespace cadmate {
 PairResult test_pair(const PartGeometry& A, const RigidTransform& TA, const PartGeometry& B, const RigidTransform& TB,
                      const PairTolerance& tol);
 
+// X at a sweep pose (6 numbers: hd::pose_rigid, as the GPU computes it) against Y at TY:
+// the GPU sweep's deferred tests, run here with the CPU engine's compile options.
+PairResult test_pair_at_pose(const PartGeometry& X, const double pose[6], const PartGeometry& Y, const hd::Rigid& TY,
+                             const PairTolerance& tol);
+
 }  // namespace cadmate

@@ -24,6 +24,7 @@
 // part) is the dense sweep's. A shallow verdict is the full test's at those poses, so the
 // certificates change no result.
 #include <cuda_runtime.h>
+#include <oneapi/tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
@@ -39,6 +40,7 @@
 #include "kernels/sweep/gpu_sweep.hpp"
 #include "sweep/hd/hd_chunk_certificate.hpp"
 #include "sweep/hd/hd_pair_test.hpp"
+#include "sweep/pair_test.hpp"
 
 namespace cadmate::gpu {
 namespace {
@@ -52,16 +54,10 @@ enum : uint8_t { kUnknown = 0, kClear = 1, kHit = 2, kShallow = 3 };
 // Device-side counters of one round; *_ns: time spent in items (%globaltimer), summed and
 // the largest one.
 struct RoundCounters {
-    unsigned int work_count, next, cert_count, piece_count, piece_next;
+    unsigned int work_count, next, cert_count, piece_count, piece_next, deferred_count;
     unsigned long long patches, shallow_tests, chunk_tries, chunks_proven;
     unsigned long long test_ns, test_max_ns, piece_ns, piece_max_ns;
 };
-
-__device__ inline unsigned long long global_ns() {
-    unsigned long long t;
-    asm volatile("mov.u64 %0, %%globaltimer;" : "=l"(t));
-    return t;
-}
 
 std::mutex g_tuning_mutex;
 GpuSweepTuning g_tuning;
@@ -105,19 +101,39 @@ __global__ void select_kernel(const hd::PoseDesc* poses, uint32_t num_poses, con
     }
 }
 
+// What a test of worklist entry i found, recorded for the later kernels: a hit (its depth,
+// the move's first hit), or clear (its clearance, and a certificate try in or near contact).
+__device__ void record_item(unsigned int i, const PairResult& r, bool shallow, bool chunks, const hd::PoseDesc& pd,
+                            unsigned long long item, unsigned long long key, RoundCounters* rc, uint8_t* status,
+                            double* depth, double* clearance, unsigned long long* first_hit, unsigned int* certs) {
+    if (chunks && !shallow && !r.collide && r.clearance < hd::kChunkBelowSteps * pd.step)
+        certs[atomicAdd(&rc->cert_count, 1u)] = i;
+    if (r.collide) {
+        depth[item] = r.depth;
+        status[item] = kHit;
+        atomicMin(&first_hit[pd.move], key);
+    } else {
+        status[item] = kClear;
+        clearance[i] = r.clearance;
+    }
+}
+
 // MinBlocks: blocks of kTestThreads an SM must hold (1: the compiler's choice, 255 registers
 // a thread; 8: at most 128, more warps to hide latency with, more spills); GpuSweepTuning.
+// A full test still running defer_ns after it started gives up and goes on `deferred` (the
+// host runs it on the CPU's cores: one slow contact test must not hold the round; 0: never).
 template <int MinBlocks>
 __global__ void __launch_bounds__(kTestThreads, MinBlocks) test_kernel(const uint2* work, unsigned int n, RoundCounters* rc,
                                                             const hd::PoseDesc* poses, const hd::MoveDesc* moves,
                                                             const hd::OtherDesc* others, const hd::GeomView* geoms,
                                                             const unsigned long long* item_base, double eps,
-                                                            double delta, bool chunks, uint8_t* status, double* depth,
-                                                            double* clearance, unsigned long long* first_hit,
-                                                            unsigned int* certs) {
+                                                            double delta, bool chunks, unsigned long long defer_ns,
+                                                            uint8_t* status, double* depth, double* clearance,
+                                                            unsigned long long* first_hit, unsigned int* certs,
+                                                            unsigned int* deferred) {
     unsigned long long my_patches = 0, my_shallow = 0, my_ns = 0, my_max_ns = 0;
     for (unsigned int i = atomicAdd(&rc->next, 1u); i < n; i = atomicAdd(&rc->next, 1u)) {
-        const unsigned long long t0 = global_ns();
+        const unsigned long long t0 = hd::device_clock_ns();
         const uint2 w = work[i];
         const hd::PoseDesc& pd = poses[w.x];
         const hd::MoveDesc& m = moves[pd.move];
@@ -129,6 +145,7 @@ __global__ void __launch_bounds__(kTestThreads, MinBlocks) test_kernel(const uin
         tol.eps = eps;
         tol.delta = delta;
         tol.step = pd.step;
+        tol.deadline_ns = defer_ns ? t0 + defer_ns : 0;
         const hd::Rigid T = hd::pose_rigid(pd.pose);
         const unsigned long long item = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + w.y;
         const bool shallow = status[item] == kShallow;
@@ -136,17 +153,11 @@ __global__ void __launch_bounds__(kTestThreads, MinBlocks) test_kernel(const uin
                                      : hd::test_pair(geoms[m.moving_geom], T, geoms[o.geom], o.T, tol);
         my_patches += r.patches;
         my_shallow += shallow;
-        if (chunks && !shallow && !r.collide && r.clearance < hd::kChunkBelowSteps * pd.step)
-            certs[atomicAdd(&rc->cert_count, 1u)] = i;
-        if (r.collide) {
-            depth[item] = r.depth;
-            status[item] = kHit;
-            atomicMin(&first_hit[pd.move], key);
-        } else {
-            status[item] = kClear;
-            clearance[i] = r.clearance;
-        }
-        const unsigned long long dt = global_ns() - t0;
+        if (r.aborted)
+            deferred[atomicAdd(&rc->deferred_count, 1u)] = i;
+        else
+            record_item(i, r, shallow, chunks, pd, item, key, rc, status, depth, clearance, first_hit, certs);
+        const unsigned long long dt = hd::device_clock_ns() - t0;
         my_ns += dt;
         my_max_ns = dt > my_max_ns ? dt : my_max_ns;
     }
@@ -154,6 +165,26 @@ __global__ void __launch_bounds__(kTestThreads, MinBlocks) test_kernel(const uin
     atomicAdd(&rc->shallow_tests, my_shallow);
     atomicAdd(&rc->test_ns, my_ns);
     atomicMax(&rc->test_max_ns, my_max_ns);
+}
+
+// A deferred test's verdict, computed on the CPU (the same hd::test_pair, without deadline).
+struct DeferredResult {
+    unsigned int i;  // worklist entry
+    PairResult r;
+};
+
+__global__ void apply_deferred_kernel(const DeferredResult* results, unsigned int n, const uint2* work, RoundCounters* rc,
+                                      const hd::PoseDesc* poses, const hd::MoveDesc* moves,
+                                      const unsigned long long* item_base, bool chunks, uint8_t* status, double* depth,
+                                      double* clearance, unsigned long long* first_hit, unsigned int* certs) {
+    const unsigned int k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n) return;
+    const DeferredResult& d = results[k];
+    const uint2 w = work[d.i];
+    const hd::PoseDesc& pd = poses[w.x];
+    const hd::MoveDesc& m = moves[pd.move];
+    const unsigned long long item = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + w.y;
+    record_item(d.i, d.r, false, chunks, pd, item, hit_key(pd.local, w.y), rc, status, depth, clearance, first_hit, certs);
 }
 
 __global__ void cover_kernel(const uint2* work, unsigned int n, const double* clearance, const hd::PoseDesc* poses,
@@ -251,11 +282,11 @@ __global__ void __launch_bounds__(kTestThreads, MinBlocks) piece_kernel(const Ce
         const CertPiece p = pieces[i];
         // Another piece already refused it: nothing this one finds changes that.
         if (*static_cast<volatile unsigned int*>(&failed[p.cert])) continue;
-        const unsigned long long t0 = global_ns();
+        const unsigned long long t0 = hd::device_clock_ns();
         if (!hd::run_chunk_walk(int(p.direction), geoms[pair[p.cert].x], geoms[pair[p.cert].y], motions[p.cert], eps,
                                 p.entry))
             atomicExch(&failed[p.cert], 1u);
-        const unsigned long long dt = global_ns() - t0;
+        const unsigned long long dt = hd::device_clock_ns() - t0;
         my_ns += dt;
         my_max_ns = dt > my_max_ns ? dt : my_max_ns;
     }
@@ -300,6 +331,20 @@ __global__ void gather_hits_kernel(const unsigned long long* first_hit, uint32_t
     const uint32_t local = uint32_t(key >> 16), slot = uint32_t(key & 0xffff);
     out[m].depth = depth[item_base[m] + static_cast<unsigned long long>(local) * moves[m].num_others + slot];
     out[m].pose = poses[moves[m].first_pose + local];
+}
+
+// The deferred entries' work items and poses, for the host.
+struct DeferredItem {
+    uint2 w;
+    hd::PoseDesc pose;
+};
+
+__global__ void gather_deferred_kernel(const unsigned int* deferred, unsigned int n, const uint2* work,
+                                       const hd::PoseDesc* poses, DeferredItem* out) {
+    const unsigned int k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n) return;
+    out[k].w = work[deferred[k]];
+    out[k].pose = poses[out[k].w.x];
 }
 
 // ---------------------------------------------------------------------------------------
@@ -438,6 +483,42 @@ void run_certificates(unsigned int n, CertBuffers& cb, const hd::GeomView* d_geo
     CADMATE_CUDA_CHECK_LAUNCH(piece_kernel<MinBlocks>);
 }
 
+// The tests the kernel deferred (nd entries in d_deferred), on the CPU's cores with the
+// host geometry, then recorded on the device as the kernel would have. Returns their count.
+unsigned int run_deferred(unsigned int nd, const FlatMoves& f, const SweepOptions& opt, bool chunks,
+                          const DeviceBuffer& d_deferred, const DeviceBuffer& d_work, const DeviceBuffer& d_poses,
+                          const DeviceBuffer& d_moves, const DeviceBuffer& d_item_base, RoundCounters* rc,
+                          DeviceBuffer& d_status, DeviceBuffer& d_depth, DeviceBuffer& d_clearance,
+                          DeviceBuffer& d_first_hit, DeviceBuffer& d_certs) {
+    DeviceBuffer d_items(sizeof(DeferredItem) * nd);
+    gather_deferred_kernel<<<blocks(nd, 128), 128>>>(d_deferred.as<const unsigned int>(), nd, d_work.as<const uint2>(),
+                                                      d_poses.as<const hd::PoseDesc>(), d_items.as<DeferredItem>());
+    CADMATE_CUDA_CHECK_LAUNCH(gather_deferred_kernel);
+    std::vector<unsigned int> idx(nd);
+    std::vector<DeferredItem> items(nd);
+    d_deferred.download(idx.data(), sizeof(unsigned int) * nd);
+    d_items.download(items.data(), sizeof(DeferredItem) * nd);
+    std::vector<DeferredResult> results(nd);
+    tbb::parallel_for(unsigned(0), nd, [&](unsigned k) {
+        const hd::PoseDesc& pd = items[k].pose;
+        const hd::MoveDesc& m = f.moves[pd.move];
+        const hd::OtherDesc& o = f.others[m.first_other + items[k].w.y];
+        PairTolerance tol;
+        tol.eps = opt.eps;
+        tol.delta = opt.eps / 4;
+        tol.step = pd.step;
+        results[k].i = idx[k];
+        results[k].r = test_pair_at_pose(*f.geoms[m.moving_geom], pd.pose, *f.geoms[o.geom], o.T, tol);
+    });
+    DeviceBuffer d_results = DeviceBuffer::from(results);
+    apply_deferred_kernel<<<blocks(nd, 128), 128>>>(
+        d_results.as<const DeferredResult>(), nd, d_work.as<const uint2>(), rc, d_poses.as<const hd::PoseDesc>(),
+        d_moves.as<const hd::MoveDesc>(), d_item_base.as<const unsigned long long>(), chunks, d_status.as<uint8_t>(),
+        d_depth.as<double>(), d_clearance.as<double>(), d_first_hit.as<unsigned long long>(), d_certs.as<unsigned int>());
+    CADMATE_CUDA_CHECK_LAUNCH(apply_deferred_kernel);
+    return nd;
+}
+
 }  // namespace
 
 void set_geometry_cache_bytes(size_t bytes) {
@@ -451,11 +532,11 @@ namespace {
 // Throws unless the strides decrease to 1 and the split is in range (`shown`: the setting as given).
 void check_tuning(const GpuSweepTuning& t, const std::string& shown) {
     bool ok = !t.strides.empty() && t.strides.back() == 1 && t.cert_split >= 1 && t.cert_split <= kMaxCertSplit &&
-              (t.test_min_blocks == 1 || t.test_min_blocks == 8);
+              (t.test_min_blocks == 1 || t.test_min_blocks == 8) && t.defer_ms <= 60000;
     for (size_t i = 1; i < t.strides.size() && ok; ++i) ok = t.strides[i] < t.strides[i - 1];
     if (!ok)
         throw std::invalid_argument("GPU sweep tuning '" + shown + "': strides must decrease to 1, the split must be 1.." +
-                                    std::to_string(kMaxCertSplit) + " and the blocks an SM holds 1 or 8");
+                                    std::to_string(kMaxCertSplit) + ", the blocks an SM holds 1 or 8 and the deferral at most 60000 ms");
 }
 
 }  // namespace
@@ -488,7 +569,6 @@ GpuSweepTuning parse_sweep_tuning(const std::string& text) {
         return !x.empty() && x.size() <= max_digits && x.find_first_not_of("0123456789") == std::string::npos;
     };
     const size_t slash = text.find('/');
-    const size_t slash2 = slash == std::string::npos ? slash : text.find('/', slash + 1);
     GpuSweepTuning t;
     t.strides.clear();
     bool ok = slash != std::string::npos;
@@ -499,12 +579,19 @@ GpuSweepTuning parse_sweep_tuning(const std::string& text) {
         if (ok) t.strides.push_back(uint32_t(std::stoul(item)));
         p = q + 1;
     }
-    const std::string split = ok ? text.substr(slash + 1, slash2 == std::string::npos ? std::string::npos : slash2 - slash - 1) : "";
-    const std::string blocks = ok && slash2 != std::string::npos ? text.substr(slash2 + 1) : "1";
-    ok = ok && number(split, 3) && number(blocks, 2);
-    if (!ok) throw std::invalid_argument("GPU sweep tuning '" + text + "': want STRIDE,...,1/SPLIT[/BLOCKS]");
-    t.cert_split = uint32_t(std::stoul(split));
-    t.test_min_blocks = uint32_t(std::stoul(blocks));
+    // The fields after the strides: SPLIT, then optional BLOCKS and DEFER_MS.
+    std::vector<std::string> rest;
+    for (size_t p = slash; ok && p != std::string::npos;) {
+        const size_t q = text.find('/', p + 1);
+        rest.push_back(text.substr(p + 1, q == std::string::npos ? std::string::npos : q - p - 1));
+        p = q;
+    }
+    ok = ok && rest.size() <= 3 && number(rest[0], 3) && (rest.size() < 2 || number(rest[1], 2)) &&
+         (rest.size() < 3 || number(rest[2], 6));
+    if (!ok) throw std::invalid_argument("GPU sweep tuning '" + text + "': want STRIDE,...,1/SPLIT[/BLOCKS[/DEFER_MS]]");
+    t.cert_split = uint32_t(std::stoul(rest[0]));
+    if (rest.size() > 1) t.test_min_blocks = uint32_t(std::stoul(rest[1]));
+    if (rest.size() > 2) t.defer_ms = uint32_t(std::stoul(rest[2]));
     check_tuning(t, text);
     return t;
 }
@@ -512,8 +599,8 @@ GpuSweepTuning parse_sweep_tuning(const std::string& text) {
 std::string sweep_tuning_text(const GpuSweepTuning& t) {
     std::string out;
     for (uint32_t x : t.strides) out += (out.empty() ? "" : ",") + std::to_string(x);
-    out += "/" + std::to_string(t.cert_split);
-    return t.test_min_blocks == 1 ? out : out + "/" + std::to_string(t.test_min_blocks);
+    return out + "/" + std::to_string(t.cert_split) + "/" + std::to_string(t.test_min_blocks) + "/" +
+           std::to_string(t.defer_ms);
 }
 
 std::vector<hd::PoseDesc> integrate_poses_cuda(FlatMoves& f, double step) {
@@ -615,7 +702,7 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
     st.integrate_ms = ms_since(t0);
 
     t0 = std::chrono::steady_clock::now();
-    DeviceBuffer d_work, d_clearance, d_certs, d_counters(sizeof(RoundCounters));
+    DeviceBuffer d_work, d_clearance, d_certs, d_deferred, d_counters(sizeof(RoundCounters));
     CertBuffers cb;
     RoundCounters* rc = d_counters.as<RoundCounters>();
     const bool chunks = !opt.dense && opt.chunk_certificates;
@@ -632,6 +719,7 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
         if (d_work.bytes() < cap * sizeof(uint2)) {
             d_work = DeviceBuffer(cap * sizeof(uint2));
             d_clearance = DeviceBuffer(cap * sizeof(double));
+            d_deferred = DeviceBuffer(cap * sizeof(unsigned int));
             if (chunks) d_certs = DeviceBuffer(cap * sizeof(unsigned int));
         }
         select_kernel<<<blocks(P, 256), 256>>>(d_poses.as<const hd::PoseDesc>(), uint32_t(P),
@@ -651,16 +739,21 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
         test<<<test_blocks, kTestThreads>>>(
             d_work.as<const uint2>(), n, rc, d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
             d_others.as<const hd::OtherDesc>(), d_geoms.as<const hd::GeomView>(),
-            d_item_base.as<const unsigned long long>(), opt.eps, opt.eps / 4, certify, d_status.as<uint8_t>(),
-            d_depth.as<double>(), d_clearance.as<double>(), d_first_hit.as<unsigned long long>(),
-            d_certs.as<unsigned int>());
+            d_item_base.as<const unsigned long long>(), opt.eps, opt.eps / 4, certify,
+            1000000ull * tuning.defer_ms, d_status.as<uint8_t>(), d_depth.as<double>(), d_clearance.as<double>(),
+            d_first_hit.as<unsigned long long>(), d_certs.as<unsigned int>(), d_deferred.as<unsigned int>());
         CADMATE_CUDA_CHECK_LAUNCH(test);
+        d_counters.download(&host, sizeof(host));
+        GpuRoundStats rs;
+        rs.gpu_test_ms = ms_since(round_t0);
+        if (host.deferred_count > 0)
+            rs.deferred = run_deferred(host.deferred_count, f, opt, certify, d_deferred, d_work, d_poses, d_moves,
+                                       d_item_base, rc, d_status, d_depth, d_clearance, d_first_hit, d_certs);
         cover_kernel<<<blocks(n, 128), 128>>>(d_work.as<const uint2>(), n, d_clearance.as<const double>(),
                                               d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
                                               d_item_base.as<const unsigned long long>(), d_status.as<uint8_t>());
         CADMATE_CUDA_CHECK_LAUNCH(cover_kernel);
         d_counters.download(&host, sizeof(host));
-        GpuRoundStats rs;
         rs.stride = stride;
         rs.items = n;
         rs.test_ms = ms_since(round_t0);

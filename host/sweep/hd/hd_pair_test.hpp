@@ -27,6 +27,10 @@ struct PairTolerance {
     // The sweep's displacement between checked poses: separation bounds are refined only as
     // far as they can let the sweep skip poses (0: the clearance is not wanted).
     double step = 0;
+    // GPU only: a test still running when the device clock (%globaltimer, ns) passes this
+    // gives up (PairResult::aborted) and the sweep runs it again on the CPU. 0: never. The
+    // host has no such clock (hd::device_clock_ns() is 0 there): CPU tests always finish.
+    unsigned long long deadline_ns = 0;
 };
 
 struct PairResult {
@@ -38,6 +42,8 @@ struct PairResult {
     double clearance = 0;
     // Work counters (for benchmarks).
     uint64_t patches = 0;
+    // The deadline passed: nothing above holds; the test must run again without one.
+    bool aborted = false;
 };
 
 }  // namespace cadmate
@@ -71,6 +77,7 @@ public:
         stack[sp] = 0;
         hints[sp++] = UINT32_MAX;
         while (sp > 0) {
+            if (past_deadline()) return false;
             --sp;
             const BvhNode& n = X_.nodes[stack[sp]];
             const uint32_t hint = hints[sp];
@@ -105,6 +112,7 @@ public:
                 for (uint32_t i = n.first; i < n.first + n.count; ++i) {
                     const uint32_t tr = X_.prims[i];
                     if (patch(map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)))) return true;
+                    if (aborted) return false;
                 }
                 continue;
             }
@@ -126,6 +134,7 @@ public:
     }
 
     double depth = 0;
+    bool aborted = false;       // tol.deadline_ns passed: run() gave up, nothing here holds
     double separation = 1e300;  // min distance to Y's surface over patches proven outside Y
     bool contact = false;       // some patch was cleared by an upper bound, not by being outside
     double nearest = 1e300;     // smallest distance to Y's surface seen at a point of X's surface
@@ -138,6 +147,14 @@ private:
     };
 
     CADMATE_HD V3 map(V3 p) const { return R_ * p + t_; }
+
+    // Asked once a loop step (BVH node or sub-triangle); reads the clock every 32nd time.
+    CADMATE_HD bool past_deadline() {
+        if (tol_.deadline_ns == 0 || (++deadline_checks_ & 31) != 0) return false;
+        if (device_clock_ns() > tol_.deadline_ns) aborted = true;
+        return aborted;
+    }
+    uint32_t deadline_checks_ = 0;
 
     // A node (or, on a Y whose winding number is not an integer, a patch) far from Y's surface (d > eps) whose
     // ball still reaches it is split rather than cleared by a bound only when that can raise the
@@ -214,6 +231,7 @@ private:
         int sp = 0;
         stack[sp++] = SubTriangle{a, b, c, 0};
         while (sp > 0) {
+            if (past_deadline()) return false;
             const SubTriangle s = stack[--sp];
             const int verdict = triangle(s.a, s.b, s.c, s.level);
             if (verdict > 0) return true;
@@ -677,6 +695,10 @@ CADMATE_HD PairResult test_pair(const GeomView& A, const Rigid& TA, const GeomVi
         SurfaceInside s = direction == 0 ? SurfaceInside(A, B, R_ab, t_ab, tol) : SurfaceInside(B, A, R_ba, t_ba, tol);
         const bool hit = s.run();
         res.patches += s.patches;
+        if (s.aborted) {
+            res.aborted = true;
+            return res;
+        }
         if (hit) {
             res.collide = true;
             res.depth = s.depth;

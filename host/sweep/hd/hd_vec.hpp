@@ -19,6 +19,18 @@ namespace cadmate::hd {
 
 constexpr double kPi = 3.14159265358979323846;
 
+// The GPU's global clock in ns (for the sweep's per-test deadlines, PairTolerance); 0 on the
+// host, where no test has a deadline.
+CADMATE_HD unsigned long long device_clock_ns() {
+#if defined(__CUDA_ARCH__)
+    unsigned long long t;
+    asm volatile("mov.u64 %0, %%globaltimer;" : "=l"(t));
+    return t;
+#else
+    return 0;
+#endif
+}
+
 CADMATE_HD double dmin(double a, double b) { return b < a ? b : a; }  // std::min semantics
 CADMATE_HD double dmax(double a, double b) { return a < b ? b : a; }  // std::max semantics
 CADMATE_HD double dmin3(double a, double b, double c) { return dmin(dmin(a, b), c); }
