@@ -66,11 +66,12 @@ std::string rounds_json(const gpu::GpuSweepStats& st) {
                       "%s{\"stride\": %u, \"items\": %llu, \"shallow\": %llu, \"deferred\": %llu, "
                       "\"test_ms\": %.1f, \"gpu_test_ms\": %.1f, "
                       "\"test_item_max_ms\": %.2f, \"test_item_sum_ms\": %.1f, \"cert_tries\": %llu, "
-                      "\"cert_proven\": %llu, \"cert_pieces\": %llu, \"cert_ms\": %.1f, \"piece_max_ms\": %.2f, "
+                      "\"cert_proven\": %llu, \"cert_pieces\": %llu, \"deferred_pieces\": %llu, \"cert_ms\": %.1f, \"piece_max_ms\": %.2f, "
                       "\"piece_sum_ms\": %.1f}",
                       out.size() > 1 ? ", " : "", r.stride, (unsigned long long)r.items, (unsigned long long)r.shallow,
                       (unsigned long long)r.deferred, r.test_ms, r.gpu_test_ms, r.test_item_max_ms, r.test_item_sum_ms, (unsigned long long)r.cert_tries,
-                      (unsigned long long)r.cert_proven, (unsigned long long)r.cert_pieces, r.cert_ms, r.piece_max_ms,
+                      (unsigned long long)r.cert_proven, (unsigned long long)r.cert_pieces,
+                      (unsigned long long)r.deferred_pieces, r.cert_ms, r.piece_max_ms,
                       r.piece_sum_ms);
         out += buf;
     }

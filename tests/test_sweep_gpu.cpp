@@ -282,9 +282,11 @@ TEST(GpuSweep, ChunkCertificatesMatchTheCpuTwin) {
             motions.push_back(chunk_motion(hd::pose_rigid(origin.data()), start.data(), act.data(), s0, s1, gx->radius));
             cpu.push_back(surfaces_shallow_over_chunk(view(*gx), view(*gy), motions.back(), kEps) ? 1 : 0);
         }
-        for (const uint32_t split : {1u, 5u, 64u}) {  // one thread a direction .. many pieces
+        // One thread a direction, all on the GPU .. many pieces, those past 1 ms on the CPU.
+        for (const auto& [split, defer] : {std::pair{1u, 0u}, std::pair{5u, 20u}, std::pair{64u, 1u}}) {
             gpu::GpuSweepTuning t;
             t.cert_split = split;
+            t.defer_ms = defer;
             const TuningScope scope(t);
             const std::vector<uint8_t> gpu = gpu::chunk_certificates_cuda(gx, gy, motions, kEps);
             ASSERT_EQ(gpu.size(), cpu.size());

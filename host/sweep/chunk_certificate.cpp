@@ -35,4 +35,9 @@ bool surfaces_shallow_over_chunk(const hd::GeomView& X, const hd::GeomView& Y, c
     return hd::surfaces_shallow_over_chunk(X, Y, m, eps, &c);
 }
 
+bool chunk_walk_holds(int direction, const hd::GeomView& X, const hd::GeomView& Y, const ChunkMotion& m, double eps,
+                      hd::WalkEntry from) {
+    return hd::run_chunk_walk(direction, X, Y, m, eps, from);
+}
+
 }  // namespace cadmate

@@ -15,4 +15,9 @@ using hd::kChunkShift;
 // same without it).
 bool surfaces_shallow_over_chunk(const hd::GeomView& X, const hd::GeomView& Y, const ChunkMotion& m, double eps);
 
+// One piece of a split certificate (hd::run_chunk_walk) with the CPU engine's compile
+// options: the GPU sweep's deferred pieces.
+bool chunk_walk_holds(int direction, const hd::GeomView& X, const hd::GeomView& Y, const ChunkMotion& m, double eps,
+                      hd::WalkEntry from);
+
 }  // namespace cadmate

@@ -156,11 +156,11 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
         std::string rounds;
         for (const gpu::GpuRoundStats& r : stats.round_stats)
             rounds += fmt::format("{}stride {}: {} items ({} shallow, {} deferred to the CPU) {:.1f} ms ({:.1f} on the "
-                                  "GPU), longest {:.2f} ms; {} certificates ({} proven, {} pieces) {:.1f} ms, longest "
-                                  "piece {:.2f} ms",
+                                  "GPU), longest {:.2f} ms; {} certificates ({} proven, {} pieces, {} deferred) {:.1f} ms, "
+                                  "longest piece {:.2f} ms",
                                   rounds.empty() ? "" : " | ", r.stride, r.items, r.shallow, r.deferred, r.test_ms,
                                   r.gpu_test_ms, r.test_item_max_ms, r.cert_tries, r.cert_proven, r.cert_pieces,
-                                  r.cert_ms, r.piece_max_ms);
+                                  r.deferred_pieces, r.cert_ms, r.piece_max_ms);
         spdlog::info("gpu sweep rounds ({}): {}", gpu::sweep_tuning_text(gpu::sweep_tuning()), rounds);
         if (totals) {
             totals->poses += stats.poses;

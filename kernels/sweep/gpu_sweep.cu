@@ -40,6 +40,7 @@
 #include "kernels/sweep/gpu_sweep.hpp"
 #include "sweep/hd/hd_chunk_certificate.hpp"
 #include "sweep/hd/hd_pair_test.hpp"
+#include "sweep/chunk_certificate.hpp"
 #include "sweep/pair_test.hpp"
 
 namespace cadmate::gpu {
@@ -54,7 +55,7 @@ enum : uint8_t { kUnknown = 0, kClear = 1, kHit = 2, kShallow = 3 };
 // Device-side counters of one round; *_ns: time spent in items (%globaltimer), summed and
 // the largest one.
 struct RoundCounters {
-    unsigned int work_count, next, cert_count, piece_count, piece_next, deferred_count;
+    unsigned int work_count, next, cert_count, piece_count, piece_next, deferred_count, deferred_pieces;
     unsigned long long patches, shallow_tests, chunk_tries, chunks_proven;
     unsigned long long test_ns, test_max_ns, piece_ns, piece_max_ns;
 };
@@ -272,19 +273,26 @@ __global__ void expand_kernel(const hd::ChunkMotion* motions, const uint2* pair,
     }
 }
 
+// A piece still running defer_ns after it started gives up and goes on `deferred` (the
+// host runs it on the CPU; 0: never), as test_kernel's tests do.
 template <int MinBlocks>
 __global__ void __launch_bounds__(kTestThreads, MinBlocks) piece_kernel(const CertPiece* pieces, unsigned int n,
                                                              RoundCounters* rc, const hd::ChunkMotion* motions,
                                                              const uint2* pair, const hd::GeomView* geoms,
-                                                             double eps, unsigned int* failed) {
+                                                             double eps, unsigned long long defer_ns,
+                                                             unsigned int* failed, unsigned int* deferred) {
     unsigned long long my_ns = 0, my_max_ns = 0;
     for (unsigned int i = atomicAdd(&rc->piece_next, 1u); i < n; i = atomicAdd(&rc->piece_next, 1u)) {
         const CertPiece p = pieces[i];
         // Another piece already refused it: nothing this one finds changes that.
         if (*static_cast<volatile unsigned int*>(&failed[p.cert])) continue;
         const unsigned long long t0 = hd::device_clock_ns();
-        if (!hd::run_chunk_walk(int(p.direction), geoms[pair[p.cert].x], geoms[pair[p.cert].y], motions[p.cert], eps,
-                                p.entry))
+        bool aborted = false;
+        const bool holds = hd::run_chunk_walk(int(p.direction), geoms[pair[p.cert].x], geoms[pair[p.cert].y],
+                                              motions[p.cert], eps, p.entry, defer_ns ? t0 + defer_ns : 0, &aborted);
+        if (aborted)
+            deferred[atomicAdd(&rc->deferred_pieces, 1u)] = i;
+        else if (!holds)
             atomicExch(&failed[p.cert], 1u);
         const unsigned long long dt = hd::device_clock_ns() - t0;
         my_ns += dt;
@@ -292,6 +300,26 @@ __global__ void __launch_bounds__(kTestThreads, MinBlocks) piece_kernel(const Ce
     }
     atomicAdd(&rc->piece_ns, my_ns);
     atomicMax(&rc->piece_max_ns, my_max_ns);
+}
+
+// The deferred pieces with their certificates' motions and parts, for the host.
+struct DeferredPiece {
+    CertPiece piece;
+    hd::ChunkMotion motion;
+    uint2 pair;
+};
+
+__global__ void gather_pieces_kernel(const unsigned int* deferred, unsigned int n, const CertPiece* pieces,
+                                     const hd::ChunkMotion* motions, const uint2* pair, DeferredPiece* out) {
+    const unsigned int k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n) return;
+    const CertPiece p = pieces[deferred[k]];
+    out[k] = DeferredPiece{p, motions[p.cert], pair[p.cert]};
+}
+
+__global__ void fail_kernel(const unsigned int* certs, unsigned int n, unsigned int* failed) {
+    const unsigned int k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k < n) failed[certs[k]] = 1;
 }
 
 __global__ void mark_kernel(const uint2* work, const unsigned int* certs, unsigned int n, RoundCounters* rc,
@@ -455,32 +483,62 @@ void reserve(DeviceBuffer& b, size_t bytes) {
 
 // Device scratch of the certificates of one round (kept across rounds).
 struct CertBuffers {
-    DeviceBuffer motions, pair, q1, failed, pieces;
+    DeviceBuffer motions, pair, q1, failed, pieces, deferred;
     void reserve_for(unsigned int n, uint32_t split) {
         reserve(motions, sizeof(hd::ChunkMotion) * n);
         reserve(pair, sizeof(uint2) * n);
         reserve(q1, sizeof(uint32_t) * n);
         reserve(failed, sizeof(unsigned int) * n);
         reserve(pieces, sizeof(CertPiece) * size_t(n) * 2 * (split + 1));
+        reserve(deferred, sizeof(unsigned int) * size_t(n) * 2 * (split + 1));
     }
 };
 
 // The n certificates whose motions, pairs and failed flags (0: to try) are in cb: splits them
-// into pieces and runs every piece; failed then says which hold. rc's piece counters must be 0.
+// into pieces and runs every piece, those past the deadline again on the CPU's cores (with
+// the host geometry `parts`, indexed as the pairs are); failed then says which hold. rc's
+// piece counters must be 0. Returns the pieces deferred.
 template <int MinBlocks>
-void run_certificates(unsigned int n, CertBuffers& cb, const hd::GeomView* d_geoms, double eps, uint32_t split,
-                      RoundCounters* rc) {
+unsigned int run_certificates(unsigned int n, CertBuffers& cb, const hd::GeomView* d_geoms,
+                              const std::vector<std::shared_ptr<const PartGeometry>>& parts, double eps,
+                              const GpuSweepTuning& tuning, RoundCounters* rc) {
     expand_kernel<<<blocks(n, 64), 64>>>(cb.motions.as<const hd::ChunkMotion>(), cb.pair.as<const uint2>(), n, d_geoms,
-                                         eps, split, cb.failed.as<unsigned int>(), cb.pieces.as<CertPiece>(),
+                                         eps, tuning.cert_split, cb.failed.as<unsigned int>(), cb.pieces.as<CertPiece>(),
                                          &rc->piece_count);
     CADMATE_CUDA_CHECK_LAUNCH(expand_kernel);
     unsigned int pieces = 0;
     CADMATE_CUDA_CHECK(cudaMemcpy(&pieces, &rc->piece_count, sizeof(pieces), cudaMemcpyDeviceToHost));
-    if (pieces == 0) return;
-    piece_kernel<MinBlocks><<<persistent_blocks(piece_kernel<MinBlocks>), kTestThreads>>>(cb.pieces.as<const CertPiece>(), pieces, rc,
-                                                 cb.motions.as<const hd::ChunkMotion>(), cb.pair.as<const uint2>(),
-                                                 d_geoms, eps, cb.failed.as<unsigned int>());
+    if (pieces == 0) return 0;
+    piece_kernel<MinBlocks><<<persistent_blocks(piece_kernel<MinBlocks>), kTestThreads>>>(
+        cb.pieces.as<const CertPiece>(), pieces, rc, cb.motions.as<const hd::ChunkMotion>(), cb.pair.as<const uint2>(),
+        d_geoms, eps, 1000000ull * tuning.defer_ms, cb.failed.as<unsigned int>(), cb.deferred.as<unsigned int>());
     CADMATE_CUDA_CHECK_LAUNCH(piece_kernel<MinBlocks>);
+    unsigned int nd = 0;
+    CADMATE_CUDA_CHECK(cudaMemcpy(&nd, &rc->deferred_pieces, sizeof(nd), cudaMemcpyDeviceToHost));
+    if (nd == 0) return 0;
+    DeviceBuffer d_items(sizeof(DeferredPiece) * nd);
+    gather_pieces_kernel<<<blocks(nd, 128), 128>>>(cb.deferred.as<const unsigned int>(), nd,
+                                                    cb.pieces.as<const CertPiece>(), cb.motions.as<const hd::ChunkMotion>(),
+                                                    cb.pair.as<const uint2>(), d_items.as<DeferredPiece>());
+    CADMATE_CUDA_CHECK_LAUNCH(gather_pieces_kernel);
+    std::vector<DeferredPiece> items(nd);
+    d_items.download(items.data(), sizeof(DeferredPiece) * nd);
+    std::vector<uint8_t> refused(nd, 0);
+    tbb::parallel_for(unsigned(0), nd, [&](unsigned k) {
+        const DeferredPiece& d = items[k];
+        refused[k] = !chunk_walk_holds(int(d.piece.direction), view(*parts[d.pair.x]), view(*parts[d.pair.y]), d.motion,
+                                       eps, d.piece.entry);
+    });
+    std::vector<unsigned int> failed_certs;
+    for (unsigned k = 0; k < nd; ++k)
+        if (refused[k]) failed_certs.push_back(items[k].piece.cert);
+    if (!failed_certs.empty()) {
+        DeviceBuffer d_failed = DeviceBuffer::from(failed_certs);
+        fail_kernel<<<blocks(failed_certs.size(), 128), 128>>>(d_failed.as<const unsigned int>(),
+                                                               unsigned(failed_certs.size()), cb.failed.as<unsigned int>());
+        CADMATE_CUDA_CHECK_LAUNCH(fail_kernel);
+    }
+    return nd;
 }
 
 // The tests the kernel deferred (nd entries in d_deferred), on the CPU's cores with the
@@ -618,9 +676,8 @@ std::vector<uint8_t> chunk_certificates_cuda(const std::shared_ptr<const PartGeo
     const uint32_t n = uint32_t(motions.size());
     std::vector<uint8_t> out(n);
     if (n == 0) return out;
-    const uint32_t split = sweep_tuning().cert_split;
     CertBuffers cb;
-    cb.reserve_for(n, split);
+    cb.reserve_for(n, sweep_tuning().cert_split);
     cb.motions.upload(motions.data(), sizeof(hd::ChunkMotion) * n);
     const std::vector<uint2> pair(n, make_uint2(0, 1));
     cb.pair.upload(pair.data(), sizeof(uint2) * n);
@@ -629,10 +686,12 @@ std::vector<uint8_t> chunk_certificates_cuda(const std::shared_ptr<const PartGeo
     DeviceBuffer d_geoms(sizeof(views)), d_counters(sizeof(RoundCounters));
     d_geoms.upload(views, sizeof(views));
     d_counters.fill_bytes(0, sizeof(RoundCounters));
-    if (sweep_tuning().test_min_blocks == 8)
-        run_certificates<8>(n, cb, d_geoms.as<const hd::GeomView>(), eps, split, d_counters.as<RoundCounters>());
+    const std::vector<std::shared_ptr<const PartGeometry>> parts = {X, Y};
+    const GpuSweepTuning tuning = sweep_tuning();
+    if (tuning.test_min_blocks == 8)
+        run_certificates<8>(n, cb, d_geoms.as<const hd::GeomView>(), parts, eps, tuning, d_counters.as<RoundCounters>());
     else
-        run_certificates<1>(n, cb, d_geoms.as<const hd::GeomView>(), eps, split, d_counters.as<RoundCounters>());
+        run_certificates<1>(n, cb, d_geoms.as<const hd::GeomView>(), parts, eps, tuning, d_counters.as<RoundCounters>());
     std::vector<unsigned int> failed(n);
     cb.failed.download(failed.data(), sizeof(unsigned int) * n);
     for (uint32_t i = 0; i < n; ++i) out[i] = failed[i] ? 0 : 1;
@@ -767,10 +826,9 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
                 d_actions.as<const double>(), cb.motions.as<hd::ChunkMotion>(), cb.pair.as<uint2>(),
                 cb.q1.as<uint32_t>(), cb.failed.as<unsigned int>());
             CADMATE_CUDA_CHECK_LAUNCH(cert_motion_kernel);
-            if (compact)
-                run_certificates<8>(nc, cb, d_geoms.as<const hd::GeomView>(), opt.eps, tuning.cert_split, rc);
-            else
-                run_certificates<1>(nc, cb, d_geoms.as<const hd::GeomView>(), opt.eps, tuning.cert_split, rc);
+            rs.deferred_pieces =
+                compact ? run_certificates<8>(nc, cb, d_geoms.as<const hd::GeomView>(), f.geoms, opt.eps, tuning, rc)
+                        : run_certificates<1>(nc, cb, d_geoms.as<const hd::GeomView>(), f.geoms, opt.eps, tuning, rc);
             mark_kernel<<<blocks(nc, 128), 128>>>(d_work.as<const uint2>(), d_certs.as<const unsigned int>(), nc, rc,
                                                   d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
                                                   d_item_base.as<const unsigned long long>(), cb.q1.as<const uint32_t>(),

@@ -19,7 +19,8 @@ namespace cadmate::gpu {
 // longest item when few are left).
 struct GpuRoundStats {
     uint32_t stride = 0;
-    uint64_t items = 0, shallow = 0, deferred = 0, cert_tries = 0, cert_proven = 0, cert_pieces = 0;
+    uint64_t items = 0, shallow = 0, deferred = 0, cert_tries = 0, cert_proven = 0, cert_pieces = 0,
+             deferred_pieces = 0;
     // test_ms: the round's tests in all (gpu_test_ms of it the kernel; the rest the deferred
     // tests on the CPU and the cover); test_item_*: on the GPU's threads.
     double test_ms = 0, gpu_test_ms = 0, cert_ms = 0, test_item_max_ms = 0, test_item_sum_ms = 0, piece_max_ms = 0,
@@ -47,10 +48,10 @@ struct GpuSweepTuning {
     // Blocks of the pair-test and certificate kernels an SM must hold: 1 (the compiler's
     // choice: 255 registers a thread, 8 warps an SM) or 8 (128 registers, 16 warps, spills).
     uint32_t test_min_blocks = 1;
-    // A full pair test still running this many ms after it started on the GPU gives up and
-    // runs again on the CPU's cores (the same hd code: the same verdict), so one slow contact
-    // test does not hold its round (a GPU thread runs this serial code far slower than a CPU
-    // core does); 0: never. At most 60000.
+    // A full pair test or certificate piece still running this many ms after it started on
+    // the GPU gives up and runs again on the CPU's cores (the same hd code: the same verdict),
+    // so one slow contact test does not hold its round (a GPU thread runs this serial code far
+    // slower than a CPU core does); 0: never. At most 60000.
     uint32_t defer_ms = 20;
 };
 // Throws std::invalid_argument on strides that do not decrease to 1 or a split out of range.
