@@ -137,11 +137,10 @@ TEST(Cli, CollisionsOnSaysSoAndKeepsGroundTruthClear) {
     fs::remove_all(dir);
 }
 
-// `reward --device auto` sweeps on the CPU (the GPU sweep is slower on every measured
-// workload, docs/gpu.md); `--device cuda` on a machine with a GPU sweeps there, with the
-// same result lines. "Gpu" in the name: the device machine's GPU stage runs it, where auto
-// has a GPU to pass over.
-TEST(ScoringDeviceGpu, AutoSweepsOnTheCpuAndCudaGivesTheSameLines) {
+// `reward --device auto` sweeps on the GPU where there is one (else the CPU) and scores
+// every line as `--device cpu` does, byte for byte. "Gpu" in the name: the device machine's
+// GPU stage runs it (with the bundle's binary, CADMATE_CLI), where auto has a GPU to take.
+TEST(ScoringDeviceGpu, AutoTakesTheGpuWhereThereIsOneWithTheCpusLines) {
     const fs::path dir = temp_dir("auto");
     ASSERT_EQ(run_cli("synth --out " + (dir / "ds").string() + " --count 2 --parts 3-4 --seed 5 --segments 8").status, 0);
     const cadmate::Dataset ds = cadmate::load_dataset((dir / "ds").string());
@@ -156,13 +155,14 @@ TEST(ScoringDeviceGpu, AutoSweepsOnTheCpuAndCudaGivesTheSameLines) {
         return std::string(std::istreambuf_iterator<char>(in), {});
     };
     const CliRun on_auto = cadmate::test::run_cli("--log-level info " + common + " --device auto", "cadmate-auto-device");
+    const CliRun on_cpu = cadmate::test::run_cli(common + " --device cpu", "cadmate-cpu-device");
     ASSERT_EQ(on_auto.status, 0);
-    EXPECT_NE(stderr_of("cadmate-auto-device").find("device: cpu (auto requested)"), std::string::npos);
-    if (cadmate::cuda_gpus() > 0) {
-        const CliRun on_cuda = cadmate::test::run_cli("--log-level info " + common + " --device cuda", "cadmate-cuda-device");
-        ASSERT_EQ(on_cuda.status, 0);
-        EXPECT_NE(stderr_of("cadmate-cuda-device").find("collision sweeps on the GPU"), std::string::npos);
-        EXPECT_EQ(on_cuda.out, on_auto.out);
-    }
+    ASSERT_EQ(on_cpu.status, 0);
+    EXPECT_EQ(on_auto.out, on_cpu.out);
+    const std::string said = stderr_of("cadmate-auto-device");
+    if (cadmate::cuda_gpus() > 0)
+        EXPECT_NE(said.find("collision sweeps on the GPU"), std::string::npos) << said;
+    else
+        EXPECT_NE(said.find("device: cpu (auto requested)"), std::string::npos) << said;
     fs::remove_all(dir);
 }

@@ -24,15 +24,9 @@ void add_scoring_flags(CLI::App& app, ScoringFlags& f) {
     add_reward_flags(app, f.reward);
 }
 
-std::string scoring_device_flag(const std::string& flag) { return flag == "auto" ? "cpu" : flag; }
-
 Scoring make_scoring(const ScoringFlags& f) {
     Scoring s;
-    s.device = select_device(scoring_device_flag(f.device));  // its errors name the flag
-    s.device.requested = f.device;
-    if (f.device == "auto" && cuda_gpus() > 0)
-        spdlog::info("--device auto: collision sweeps on the CPU's cores (the GPU sweep gives the same results but is "
-                     "slower on every workload measured, docs/gpu.md; --device cuda runs it)");
+    s.device = select_device(f.device);  // its errors name the flag
     // The GPU runs the sweeps (the work); parsing, execution and rewards stay on the CPU.
     spdlog::info("device: {} ({} requested){}", s.device.detail, f.device,
                  s.device.device == Device::Cuda ? ": collision sweeps on the GPU" : "");

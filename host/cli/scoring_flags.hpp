@@ -37,12 +37,6 @@ struct Scoring {
     std::unique_ptr<SweepTotals> totals = std::make_unique<SweepTotals>();
 };
 
-// The device scoring runs on for a --device flag: `auto` is the CPU. The GPU sweep
-// (kernels/sweep/) gives the same results, but the CPU engine's cores have been faster on
-// every workload measured on the device machine (docs/gpu.md, bench/RESULTS.md), so only an
-// explicit `cuda` runs it.
-std::string scoring_device_flag(const std::string& flag);
-
 // Throws when --device cannot be honoured (DeviceUnavailable, naming the flag) and DataError
 // for a bad --config file.
 Scoring make_scoring(const ScoringFlags& flags);
