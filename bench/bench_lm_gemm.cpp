@@ -120,6 +120,7 @@ int main(int argc, char** argv) {
         return 2;
     }
 #if !CADMATE_HAVE_CUDA
+    (void)target;
     std::fprintf(stderr, "bench_lm_gemm: built without CUDA\n");
     return 0;
 #else

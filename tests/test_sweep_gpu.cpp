@@ -148,6 +148,7 @@ TEST(GpuSweep, PoseIntegrationMatchesCpuTwinBitForBit) {
 // `cadmate rollout --score --device cuda` stopped on a zero-block launch.
 TEST(GpuSweep, EmptyBatchesSweepNothing) {
     SKIP_WITHOUT_GPU();
+#if defined(CADMATE_HAVE_CUDA)
     const SweepOptions opt;
     gpu::GpuSweepStats st;
     EXPECT_TRUE(gpu::sweep_moves_cuda({}, opt, &st).empty());
@@ -155,6 +156,7 @@ TEST(GpuSweep, EmptyBatchesSweepNothing) {
     EXPECT_EQ(st.poses, 0u);
     FlatMoves f = flatten_moves({}, opt);
     EXPECT_TRUE(gpu::integrate_poses_cuda(f, opt.step).empty());
+#endif
 }
 
 TEST(GpuSweep, MatchesCpuSweepOnRandomSyntheticRollouts) {
