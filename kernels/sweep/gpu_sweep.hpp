@@ -69,7 +69,9 @@ std::string sweep_tuning_text(const GpuSweepTuning& tuning);
 void set_geometry_cache_bytes(size_t bytes);
 
 // One TurnCollision per ref, equal to sweep_move's (dense or skipping: they agree). Moves too
-// long for the GPU's pose list are swept on the CPU. Throws std::runtime_error on CUDA errors.
+// long for the GPU's pose list are swept on the CPU, and so are the pair tests and certificate
+// pieces that pass GpuSweepTuning::defer_ms (the host's TBB threads, the same hd code).
+// Throws std::runtime_error on CUDA errors.
 std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& refs, const SweepOptions& opt,
                                             GpuSweepStats* stats = nullptr);
 
