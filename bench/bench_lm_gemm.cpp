@@ -19,6 +19,7 @@
 #include <cublasLt.h>
 #include <cuda_runtime.h>
 
+#include "gpu_event_timing.hpp"
 #include "kernels/common/cublas_gemm.cuh"
 #include "kernels/common/device_buffer.hpp"
 #include "kernels/common/device_info.hpp"
@@ -36,24 +37,6 @@ struct Shape {
     const char* name;
     int out, in, per_step;  // per_step: how many times a step runs it (the layers; lm_head once)
 };
-
-// Mean ms of `reps` calls after one warm-up (events on the legacy stream).
-template <class F>
-double time_ms(int reps, F&& f) {
-    f();
-    cudaEvent_t e0, e1;
-    cudaEventCreate(&e0);
-    cudaEventCreate(&e1);
-    cudaEventRecord(e0);
-    for (int i = 0; i < reps; ++i) f();
-    cudaEventRecord(e1);
-    cudaEventSynchronize(e1);
-    float ms = 0;
-    cudaEventElapsedTime(&ms, e0, e1);
-    cudaEventDestroy(e0);
-    cudaEventDestroy(e1);
-    return double(ms) / reps;
-}
 
 // Fastest cuBLASLt algorithm for Y[rows, out] = X[rows, in] W[out, in]^T (column-major:
 // Y^T = W X^T, as gemm_xwt), output type `yt`; -1 when the heuristic offers none.
@@ -83,7 +66,7 @@ double best_lt_ms(cublasLtHandle_t lt, const void* W, const void* X, void* Y, cu
     for (int i = 0; i < found; ++i) {
         if (algos[i].state != CUBLAS_STATUS_SUCCESS) continue;
         bool ok = true;
-        const double ms = time_ms(reps, [&] {
+        const double ms = bench::mean_gpu_ms(reps, [&] {
             ok = ok && cublasLtMatmul(lt, op, &alpha, W, a, X, b, &beta, Y, c, Y, c, &algos[i].algo, work, work_bytes,
                                       nullptr) == CUBLAS_STATUS_SUCCESS;
         });
@@ -148,7 +131,7 @@ int main(int argc, char** argv) {
         gpu::lm_fill_random(w.data(), gpu::LmType::bf16, wn, 0.02f, 11, nullptr);
         gpu::lm_fill_random(x.data(), gpu::LmType::bf16, size_t(rows) * s.in, 1.0f, 12, nullptr);
         const double ours =
-            time_ms(reps, [&] { gpu::gemm_xwt(blas, CUDA_R_16BF, w.data(), x.data(), y.as<float>(), s.out, rows, s.in, 0.0f); });
+            bench::mean_gpu_ms(reps, [&] { gpu::gemm_xwt(blas, CUDA_R_16BF, w.data(), x.data(), y.as<float>(), s.out, rows, s.in, 0.0f); });
         int tried32 = 0, tried16 = 0;
         const double lt32 = best_lt_ms(lt, w.data(), x.data(), y.data(), CUDA_R_32F, s.out, rows, s.in, work.data(),
                                        work_bytes, reps, &tried32);

@@ -25,6 +25,7 @@
 #if CADMATE_HAVE_CUDA
 #include <cuda_runtime.h>
 
+#include "gpu_event_timing.hpp"
 #include "kernels/common/device_buffer.hpp"
 #include "kernels/common/device_info.hpp"
 #include "kernels/model/lm_kernels.hpp"
@@ -48,6 +49,7 @@ int main(int argc, char** argv) {
         }
     }
 #if !CADMATE_HAVE_CUDA
+    (void)prompts, (void)samples, (void)prompt, (void)own, (void)reps;
     std::fprintf(stderr, "bench_lm_kernels: built without CUDA\n");
     return 0;
 #else
@@ -89,19 +91,7 @@ int main(int argc, char** argv) {
     gpu::lm_fill_random(q.data(), gpu::LmType::f32, static_cast<std::size_t>(R) * NH * D, 1.0f, 3, nullptr);
     DeviceBuffer dp = DeviceBuffer::from(pages), doff = DeviceBuffer::from(off), dlen = DeviceBuffer::from(len),
                  dtab = DeviceBuffer::from(table);
-    cudaEvent_t e0, e1;
-    cudaEventCreate(&e0);
-    cudaEventCreate(&e1);
-    auto time_ms = [&](auto&& f) {
-        f();  // warm-up
-        cudaEventRecord(e0);
-        for (int i = 0; i < reps; ++i) f();
-        cudaEventRecord(e1);
-        cudaEventSynchronize(e1);
-        float ms = 0;
-        cudaEventElapsedTime(&ms, e0, e1);
-        return static_cast<double>(ms) / reps;
-    };
+    auto time_ms = [&](auto&& f) { return bench::mean_gpu_ms(reps, f); };
     const double plain_ms = time_ms([&] {
         gpu::lm_attention(q.as<float>(), kc.data(), vc.data(), t, dp.as<int>(), doff.as<int>(), dlen.as<int>(), page, R,
                           NH, NKV, D, out_a.data(), nullptr);

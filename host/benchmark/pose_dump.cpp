@@ -57,15 +57,11 @@ nlohmann::json move_line(const Assembly& a, const AssemblyGeometry& g, const Exe
     nlohmann::json P = nlohmann::json::array(), A = nlohmann::json::array(), S = nlohmann::json::array(),
                    V = nlohmann::json::array(), H = nlohmann::json::array(), D = nlohmann::json::array(),
                    TV = nlohmann::json::array();
-    PairTolerance tol;
-    tol.eps = eps;
-    tol.delta = eps / 4;
+    PairTolerance tol = sweep_tolerance(eps, 0);  // step: each pose's, below
     // A second verdict at eps / 8 for the poses clear at eps: it tells touching (clear at
     // both) from a shallow cut within the tolerance (colliding at eps / 8), which is how
     // docs/baselines.md explains a tool that counts every contact.
-    PairTolerance tight;
-    tight.eps = eps / kTightDivisor;
-    tight.delta = tight.eps / 4;
+    PairTolerance tight = sweep_tolerance(eps / kTightDivisor, 0);
     for (const DensePose& dp : poses) {
         tol.step = dp.step;
         const hd::Rigid T = hd::pose_rigid(dp.pose.data());

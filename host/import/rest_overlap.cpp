@@ -31,11 +31,7 @@ bool boxes_within(const Aabb& x, const Aabb& y, double gap) {
 
 PairResult test_at(const PartGeometry& A, const RigidTransform& TA, const PartGeometry& B, const RigidTransform& TB,
                    double eps) {
-    PairTolerance tol;
-    tol.eps = eps;
-    tol.delta = eps / 4;
-    tol.step = 0;
-    return test_pair(A, TA, B, TB, tol);
+    return test_pair(A, TA, B, TB, sweep_tolerance(eps, 0));
 }
 
 }  // namespace

@@ -86,9 +86,7 @@ TurnCollision sweep_move(const Assembly& a, const AssemblyGeometry& g, const Exe
         if (sweep_checks_part(g, mv, j, opt.collide_with_all))
             others.push_back({int(j), view(*g[j]), hd::pose_rigid(mv.world[j].data())});
 
-    PairTolerance tol;
-    tol.eps = opt.eps;
-    tol.delta = opt.eps / 4;
+    PairTolerance tol = sweep_tolerance(opt.eps, 0);  // step: set per action below
 
     // Tests the pairs due at one pose (dense: every pair). The contact is the lowest-index
     // colliding part: a pair skipped here is proven max(P, D) < eps - delta, which dense

@@ -128,7 +128,7 @@ __global__ void __launch_bounds__(kTestThreads, MinBlocks) test_kernel(const uin
                                                             const hd::PoseDesc* poses, const hd::MoveDesc* moves,
                                                             const hd::OtherDesc* others, const hd::GeomView* geoms,
                                                             const unsigned long long* item_base, double eps,
-                                                            double delta, bool chunks, unsigned long long defer_ns,
+                                                            bool chunks, unsigned long long defer_ns,
                                                             uint8_t* status, double* depth, double* clearance,
                                                             unsigned long long* first_hit, unsigned int* certs,
                                                             unsigned int* deferred) {
@@ -142,10 +142,7 @@ __global__ void __launch_bounds__(kTestThreads, MinBlocks) test_kernel(const uin
         clearance[i] = 0;
         if (key >= first_hit[pd.move]) continue;  // a hit found this round comes earlier
         const hd::OtherDesc& o = others[m.first_other + w.y];
-        PairTolerance tol;
-        tol.eps = eps;
-        tol.delta = delta;
-        tol.step = pd.step;
+        PairTolerance tol = sweep_tolerance(eps, pd.step);
         tol.deadline_ns = defer_ns ? t0 + defer_ns : 0;
         const hd::Rigid T = hd::pose_rigid(pd.pose);
         const unsigned long long item = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + w.y;
@@ -287,10 +284,10 @@ __global__ void __launch_bounds__(kTestThreads, MinBlocks) piece_kernel(const Ce
         // Another piece already refused it: nothing this one finds changes that.
         if (*static_cast<volatile unsigned int*>(&failed[p.cert])) continue;
         const unsigned long long t0 = hd::device_clock_ns();
-        bool aborted = false;
+        hd::Deadline deadline{defer_ns ? t0 + defer_ns : 0};
         const bool holds = hd::run_chunk_walk(int(p.direction), geoms[pair[p.cert].x], geoms[pair[p.cert].y],
-                                              motions[p.cert], eps, p.entry, defer_ns ? t0 + defer_ns : 0, &aborted);
-        if (aborted)
+                                              motions[p.cert], eps, p.entry, &deadline);
+        if (deadline.passed)
             deferred[atomicAdd(&rc->deferred_pieces, 1u)] = i;
         else if (!holds)
             atomicExch(&failed[p.cert], 1u);
@@ -498,7 +495,6 @@ struct CertBuffers {
 // into pieces and runs every piece, those past the deadline again on the CPU's cores (with
 // the host geometry `parts`, indexed as the pairs are); failed then says which hold. rc's
 // piece counters must be 0. Returns the pieces deferred.
-template <int MinBlocks>
 unsigned int run_certificates(unsigned int n, CertBuffers& cb, const hd::GeomView* d_geoms,
                               const std::vector<std::shared_ptr<const PartGeometry>>& parts, double eps,
                               const GpuSweepTuning& tuning, RoundCounters* rc) {
@@ -509,10 +505,11 @@ unsigned int run_certificates(unsigned int n, CertBuffers& cb, const hd::GeomVie
     unsigned int pieces = 0;
     CADMATE_CUDA_CHECK(cudaMemcpy(&pieces, &rc->piece_count, sizeof(pieces), cudaMemcpyDeviceToHost));
     if (pieces == 0) return 0;
-    piece_kernel<MinBlocks><<<persistent_blocks(piece_kernel<MinBlocks>), kTestThreads>>>(
+    const auto piece = tuning.test_min_blocks == 8 ? piece_kernel<8> : piece_kernel<1>;
+    piece<<<persistent_blocks(piece), kTestThreads>>>(
         cb.pieces.as<const CertPiece>(), pieces, rc, cb.motions.as<const hd::ChunkMotion>(), cb.pair.as<const uint2>(),
         d_geoms, eps, 1000000ull * tuning.defer_ms, cb.failed.as<unsigned int>(), cb.deferred.as<unsigned int>());
-    CADMATE_CUDA_CHECK_LAUNCH(piece_kernel<MinBlocks>);
+    CADMATE_CUDA_CHECK_LAUNCH(piece);
     unsigned int nd = 0;
     CADMATE_CUDA_CHECK(cudaMemcpy(&nd, &rc->deferred_pieces, sizeof(nd), cudaMemcpyDeviceToHost));
     if (nd == 0) return 0;
@@ -561,12 +558,9 @@ unsigned int run_deferred(unsigned int nd, const FlatMoves& f, const SweepOption
         const hd::PoseDesc& pd = items[k].pose;
         const hd::MoveDesc& m = f.moves[pd.move];
         const hd::OtherDesc& o = f.others[m.first_other + items[k].w.y];
-        PairTolerance tol;
-        tol.eps = opt.eps;
-        tol.delta = opt.eps / 4;
-        tol.step = pd.step;
         results[k].i = idx[k];
-        results[k].r = test_pair_at_pose(*f.geoms[m.moving_geom], pd.pose, *f.geoms[o.geom], o.T, tol);
+        results[k].r = test_pair_at_pose(*f.geoms[m.moving_geom], pd.pose, *f.geoms[o.geom], o.T,
+                                         sweep_tolerance(opt.eps, pd.step));
     });
     DeviceBuffer d_results = DeviceBuffer::from(results);
     apply_deferred_kernel<<<blocks(nd, 128), 128>>>(
@@ -622,7 +616,7 @@ GpuSweepTuning sweep_tuning() {
 }
 
 GpuSweepTuning parse_sweep_tuning(const std::string& text) {
-    // STRIDE,...,1/SPLIT[/BLOCKS]: digits only in every number.
+    // STRIDE,...,1/SPLIT[/BLOCKS[/DEFER_MS]]: digits only in every number.
     const auto number = [](const std::string& x, size_t max_digits) {
         return !x.empty() && x.size() <= max_digits && x.find_first_not_of("0123456789") == std::string::npos;
     };
@@ -686,12 +680,7 @@ std::vector<uint8_t> chunk_certificates_cuda(const std::shared_ptr<const PartGeo
     DeviceBuffer d_geoms(sizeof(views)), d_counters(sizeof(RoundCounters));
     d_geoms.upload(views, sizeof(views));
     d_counters.fill_bytes(0, sizeof(RoundCounters));
-    const std::vector<std::shared_ptr<const PartGeometry>> parts = {X, Y};
-    const GpuSweepTuning tuning = sweep_tuning();
-    if (tuning.test_min_blocks == 8)
-        run_certificates<8>(n, cb, d_geoms.as<const hd::GeomView>(), parts, eps, tuning, d_counters.as<RoundCounters>());
-    else
-        run_certificates<1>(n, cb, d_geoms.as<const hd::GeomView>(), parts, eps, tuning, d_counters.as<RoundCounters>());
+    run_certificates(n, cb, d_geoms.as<const hd::GeomView>(), {X, Y}, eps, sweep_tuning(), d_counters.as<RoundCounters>());
     std::vector<unsigned int> failed(n);
     cb.failed.download(failed.data(), sizeof(unsigned int) * n);
     for (uint32_t i = 0; i < n; ++i) out[i] = failed[i] ? 0 : 1;
@@ -766,8 +755,7 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
     RoundCounters* rc = d_counters.as<RoundCounters>();
     const bool chunks = !opt.dense && opt.chunk_certificates;
     const GpuSweepTuning tuning = sweep_tuning();
-    const bool compact = tuning.test_min_blocks == 8;
-    const auto test = compact ? test_kernel<8> : test_kernel<1>;
+    const auto test = tuning.test_min_blocks == 8 ? test_kernel<8> : test_kernel<1>;
     const int test_blocks = persistent_blocks(test);
     for (uint32_t stride : tuning.strides) {
         if (P == 0) break;
@@ -798,7 +786,7 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
         test<<<test_blocks, kTestThreads>>>(
             d_work.as<const uint2>(), n, rc, d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
             d_others.as<const hd::OtherDesc>(), d_geoms.as<const hd::GeomView>(),
-            d_item_base.as<const unsigned long long>(), opt.eps, opt.eps / 4, certify,
+            d_item_base.as<const unsigned long long>(), opt.eps, certify,
             1000000ull * tuning.defer_ms, d_status.as<uint8_t>(), d_depth.as<double>(), d_clearance.as<double>(),
             d_first_hit.as<unsigned long long>(), d_certs.as<unsigned int>(), d_deferred.as<unsigned int>());
         CADMATE_CUDA_CHECK_LAUNCH(test);
@@ -826,9 +814,7 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
                 d_actions.as<const double>(), cb.motions.as<hd::ChunkMotion>(), cb.pair.as<uint2>(),
                 cb.q1.as<uint32_t>(), cb.failed.as<unsigned int>());
             CADMATE_CUDA_CHECK_LAUNCH(cert_motion_kernel);
-            rs.deferred_pieces =
-                compact ? run_certificates<8>(nc, cb, d_geoms.as<const hd::GeomView>(), f.geoms, opt.eps, tuning, rc)
-                        : run_certificates<1>(nc, cb, d_geoms.as<const hd::GeomView>(), f.geoms, opt.eps, tuning, rc);
+            rs.deferred_pieces = run_certificates(nc, cb, d_geoms.as<const hd::GeomView>(), f.geoms, opt.eps, tuning, rc);
             mark_kernel<<<blocks(nc, 128), 128>>>(d_work.as<const uint2>(), d_certs.as<const unsigned int>(), nc, rc,
                                                   d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
                                                   d_item_base.as<const unsigned long long>(), cb.q1.as<const uint32_t>(),

@@ -200,23 +200,19 @@ CADMATE_HD int walk_inner(const GeomView& other, V3 x, double reach, uint32_t pa
 // Walks the BVH of `walked` from `from` (the root: the whole walk): ball(node, &reach) gives
 // a point in `other`'s frame and a reach that holds the node's surface all chunk long; inner
 // nodes go through walk_inner; every leaf reached must pass leaf(node, its point).
-// deadline_ns (GPU only, as PairTolerance's): past it the walk gives up, false with
-// *aborted set (no verdict: the caller runs it again without one).
+// deadline (GPU only, nullptr: none): once passed the walk gives up, false with
+// deadline->passed set (no verdict: the caller runs it again without one).
 template <class Ball, class Leaf>
 CADMATE_HD bool walk_near(const GeomView& walked, const GeomView& other, Ball&& ball, Leaf&& leaf,
-                          WalkEntry from = WalkEntry{}, unsigned long long deadline_ns = 0, bool* aborted = nullptr) {
+                          WalkEntry from = WalkEntry{}, Deadline* deadline = nullptr) {
     // Each entry carries its parent's nearest triangle of other: its distance from the node's
     // point caps the side query (the closest point is no farther), which then prunes from the
     // start instead of searching the whole of other.
     uint32_t stack[kBvhStack], near[kBvhStack];
     int sp = 0;
     stack[sp] = from.node, near[sp++] = from.near;
-    uint32_t steps = 0;
     while (sp > 0) {
-        if (deadline_ns != 0 && (++steps & 31) == 0 && device_clock_ns() > deadline_ns) {
-            *aborted = true;
-            return false;
-        }
+        if (deadline && deadline->check()) return false;
         --sp;
         const BvhNode& n = walked.nodes[stack[sp]];
         double reach;
@@ -337,9 +333,9 @@ public:
         : X_(X), Y_(Y), m_(m), shift_(shift) {}
 
     // The walk from `from` (the root: the whole direction); expand: expand_near's split.
-    CADMATE_HD bool run(WalkEntry from = WalkEntry{}, unsigned long long deadline_ns = 0, bool* aborted = nullptr) {
+    CADMATE_HD bool run(WalkEntry from = WalkEntry{}, Deadline* deadline = nullptr) {
         return walk_near(X_, Y_, [&](const BvhNode& n, double* reach) { return ball(n, reach); },
-                         [&](const BvhNode& n, V3 x) { return leaf(n, x); }, from, deadline_ns, aborted);
+                         [&](const BvhNode& n, V3 x) { return leaf(n, x); }, from, deadline);
     }
     CADMATE_HD bool expand(uint32_t want, WalkEntry* out, uint32_t* count) {
         return expand_near(X_, Y_, [&](const BvhNode& n, double* reach) { return ball(n, reach); }, want, out, count);
@@ -445,9 +441,9 @@ public:
                              SweptCache* cache)
         : X_(X), Y_(Y), m_(m), shift_(shift), R0t_(transpose(m.R0)), cache_(cache) {}
 
-    CADMATE_HD bool run(WalkEntry from = WalkEntry{}, unsigned long long deadline_ns = 0, bool* aborted = nullptr) {
+    CADMATE_HD bool run(WalkEntry from = WalkEntry{}, Deadline* deadline = nullptr) {
         return walk_near(Y_, X_, [&](const BvhNode& n, double* reach) { return ball(n, reach); },
-                         [&](const BvhNode& n, V3 x) { return leaf(n, x); }, from, deadline_ns, aborted);
+                         [&](const BvhNode& n, V3 x) { return leaf(n, x); }, from, deadline);
     }
     CADMATE_HD bool expand(uint32_t want, WalkEntry* out, uint32_t* count) {
         return expand_near(Y_, X_, [&](const BvhNode& n, double* reach) { return ball(n, reach); }, want, out, count);
@@ -608,11 +604,11 @@ CADMATE_HD bool expand_chunk_walk(int direction, const GeomView& X, const GeomVi
     return chunk_detail::FixedInMoving(X, Y, m, kChunkShift * eps, nullptr).expand(want, out, count);
 }
 
-// deadline_ns / aborted: as walk_near's (the GPU's deferred pieces).
+// deadline: as walk_near's (the GPU's deferred pieces).
 CADMATE_HD bool run_chunk_walk(int direction, const GeomView& X, const GeomView& Y, const ChunkMotion& m, double eps,
-                               WalkEntry from, unsigned long long deadline_ns = 0, bool* aborted = nullptr) {
-    if (direction == 0) return chunk_detail::MovingInFixed(X, Y, m, kChunkShift * eps).run(from, deadline_ns, aborted);
-    return chunk_detail::FixedInMoving(X, Y, m, kChunkShift * eps, nullptr).run(from, deadline_ns, aborted);
+                               WalkEntry from, Deadline* deadline = nullptr) {
+    if (direction == 0) return chunk_detail::MovingInFixed(X, Y, m, kChunkShift * eps).run(from, deadline);
+    return chunk_detail::FixedInMoving(X, Y, m, kChunkShift * eps, nullptr).run(from, deadline);
 }
 
 }  // namespace cadmate::hd

@@ -33,6 +33,17 @@ struct PairTolerance {
     unsigned long long deadline_ns = 0;
 };
 
+// The tolerances the sweeps test with: delta at its largest, eps / 4 (SPEC 5), and the
+// sweep's `step`. One function for the CPU sweep, the GPU kernel and the GPU's tests run again
+// on the CPU, so all three test with the same numbers.
+CADMATE_HD PairTolerance sweep_tolerance(double eps, double step) {
+    PairTolerance tol;
+    tol.eps = eps;
+    tol.delta = eps / 4;
+    tol.step = step;
+    return tol;
+}
+
 struct PairResult {
     bool collide = false;
     // collide: the depth found (a lower bound of max(P, D), > eps).
@@ -66,7 +77,7 @@ constexpr int kPatchStack = 48;
 class SurfaceInside {
 public:
     CADMATE_HD SurfaceInside(const GeomView& X, const GeomView& Y, const M3& R, V3 t, const PairTolerance& tol)
-        : X_(X), Y_(Y), R_(R), t_(t), tol_(tol) {}
+        : X_(X), Y_(Y), R_(R), t_(t), tol_(tol), deadline_{tol.deadline_ns} {}
 
     // true: some surface point of X is deeper than eps inside Y (depth in `depth`).
     CADMATE_HD bool run() {
@@ -77,7 +88,7 @@ public:
         stack[sp] = 0;
         hints[sp++] = UINT32_MAX;
         while (sp > 0) {
-            if (past_deadline()) return false;
+            if (deadline_.check()) return false;
             --sp;
             const BvhNode& n = X_.nodes[stack[sp]];
             const uint32_t hint = hints[sp];
@@ -112,7 +123,7 @@ public:
                 for (uint32_t i = n.first; i < n.first + n.count; ++i) {
                     const uint32_t tr = X_.prims[i];
                     if (patch(map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)))) return true;
-                    if (aborted) return false;
+                    if (aborted()) return false;
                 }
                 continue;
             }
@@ -134,7 +145,8 @@ public:
     }
 
     double depth = 0;
-    bool aborted = false;       // tol.deadline_ns passed: run() gave up, nothing here holds
+    // tol.deadline_ns passed: run() gave up, nothing here holds.
+    CADMATE_HD bool aborted() const { return deadline_.passed; }
     double separation = 1e300;  // min distance to Y's surface over patches proven outside Y
     bool contact = false;       // some patch was cleared by an upper bound, not by being outside
     double nearest = 1e300;     // smallest distance to Y's surface seen at a point of X's surface
@@ -147,14 +159,6 @@ private:
     };
 
     CADMATE_HD V3 map(V3 p) const { return R_ * p + t_; }
-
-    // Asked once a loop step (BVH node or sub-triangle); reads the clock every 32nd time.
-    CADMATE_HD bool past_deadline() {
-        if (tol_.deadline_ns == 0 || (++deadline_checks_ & 31) != 0) return false;
-        if (device_clock_ns() > tol_.deadline_ns) aborted = true;
-        return aborted;
-    }
-    uint32_t deadline_checks_ = 0;
 
     // A node (or, on a Y whose winding number is not an integer, a patch) far from Y's surface (d > eps) whose
     // ball still reaches it is split rather than cleared by a bound only when that can raise the
@@ -231,7 +235,7 @@ private:
         int sp = 0;
         stack[sp++] = SubTriangle{a, b, c, 0};
         while (sp > 0) {
-            if (past_deadline()) return false;
+            if (deadline_.check()) return false;
             const SubTriangle s = stack[--sp];
             const int verdict = triangle(s.a, s.b, s.c, s.level);
             if (verdict > 0) return true;
@@ -581,6 +585,7 @@ private:
     M3 R_;
     V3 t_;
     PairTolerance tol_;
+    Deadline deadline_;  // tol_.deadline_ns's
 };
 
 // World-frame box of a part's local box under T, and the gap between two boxes.
@@ -695,7 +700,7 @@ CADMATE_HD PairResult test_pair(const GeomView& A, const Rigid& TA, const GeomVi
         SurfaceInside s = direction == 0 ? SurfaceInside(A, B, R_ab, t_ab, tol) : SurfaceInside(B, A, R_ba, t_ba, tol);
         const bool hit = s.run();
         res.patches += s.patches;
-        if (s.aborted) {
+        if (s.aborted()) {
             res.aborted = true;
             return res;
         }

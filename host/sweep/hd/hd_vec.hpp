@@ -31,6 +31,18 @@ CADMATE_HD unsigned long long device_clock_ns() {
 #endif
 }
 
+// A GPU work item's time limit (device_clock_ns; at_ns 0: none), asked once a loop step of
+// a long walk; the clock is read every 32nd time. Once passed, it stays passed.
+struct Deadline {
+    unsigned long long at_ns = 0;
+    uint32_t steps = 0;
+    bool passed = false;
+    CADMATE_HD bool check() {
+        if (at_ns != 0 && !passed && (++steps & 31) == 0 && device_clock_ns() > at_ns) passed = true;
+        return passed;
+    }
+};
+
 CADMATE_HD double dmin(double a, double b) { return b < a ? b : a; }  // std::min semantics
 CADMATE_HD double dmax(double a, double b) { return a < b ? b : a; }  // std::max semantics
 CADMATE_HD double dmin3(double a, double b, double c) { return dmin(dmin(a, b), c); }
