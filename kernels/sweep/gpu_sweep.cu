@@ -473,21 +473,16 @@ int persistent_blocks(Kernel kernel) {
     return std::max(1, sms * std::max(1, per_sm));
 }
 
-// Grows b to at least `bytes` (contents dropped).
-void reserve(DeviceBuffer& b, size_t bytes) {
-    if (b.bytes() < bytes) b = DeviceBuffer(std::max<size_t>(bytes, 16));
-}
-
 // Device scratch of the certificates of one round (kept across rounds).
 struct CertBuffers {
     DeviceBuffer motions, pair, q1, failed, pieces, deferred;
     void reserve_for(unsigned int n, uint32_t split) {
-        reserve(motions, sizeof(hd::ChunkMotion) * n);
-        reserve(pair, sizeof(uint2) * n);
-        reserve(q1, sizeof(uint32_t) * n);
-        reserve(failed, sizeof(unsigned int) * n);
-        reserve(pieces, sizeof(CertPiece) * size_t(n) * 2 * (split + 1));
-        reserve(deferred, sizeof(unsigned int) * size_t(n) * 2 * (split + 1));
+        motions.reserve(sizeof(hd::ChunkMotion) * n);
+        pair.reserve(sizeof(uint2) * n);
+        q1.reserve(sizeof(uint32_t) * n);
+        failed.reserve(sizeof(unsigned int) * n);
+        pieces.reserve(sizeof(CertPiece) * size_t(n) * 2 * (split + 1));
+        deferred.reserve(sizeof(unsigned int) * size_t(n) * 2 * (split + 1));
     }
 };
 
@@ -763,12 +758,10 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
         d_counters.fill_bytes(0, sizeof(RoundCounters));
         // Worst case every unresolved item of the stride's poses: at most I.
         const uint64_t cap = std::max<uint64_t>(I, 1);
-        if (d_work.bytes() < cap * sizeof(uint2)) {
-            d_work = DeviceBuffer(cap * sizeof(uint2));
-            d_clearance = DeviceBuffer(cap * sizeof(double));
-            d_deferred = DeviceBuffer(cap * sizeof(unsigned int));
-            if (chunks) d_certs = DeviceBuffer(cap * sizeof(unsigned int));
-        }
+        d_work.reserve(cap * sizeof(uint2));
+        d_clearance.reserve(cap * sizeof(double));
+        d_deferred.reserve(cap * sizeof(unsigned int));
+        if (chunks) d_certs.reserve(cap * sizeof(unsigned int));
         select_kernel<<<blocks(P, 256), 256>>>(d_poses.as<const hd::PoseDesc>(), uint32_t(P),
                                                d_moves.as<const hd::MoveDesc>(),
                                                d_item_base.as<const unsigned long long>(), d_status.as<const uint8_t>(),
