@@ -363,6 +363,84 @@ TEST(PairTest, RandomPairsNearContactAgreeWithReference) {
     expect_random_pairs_agree_with_reference(shapes, 20240611, 300);
 }
 
+// Closed form for a peg of cylinder(r, h, n, Inscribed) turned by rz about its axis and offset
+// by (ox, oy) in plate_with_hole(side, t, r, n), upright, spanning the plate's thickness: in
+// every horizontal section between the plate's faces the peg and the hole are the same two
+// convex n-gons, and within eps of the wall the faces are farther than any depth here, so P
+// is the 2-d one. The peg's boundary outside the hole: distance to the hole's polygon,
+// convex, so largest at a peg vertex. The hole's boundary inside the peg: distance to the
+// peg's boundary, the least over its edge lines, concave, so sampled along each hole edge
+// (to ~1e-5 here). D <= P (a ball in both lies in the lens between the two boundaries).
+double pressed_peg_depth(double r, int n, double rz, double ox, double oy) {
+    const double ri = vertex_radius(r, n, Polygon::Circumscribed);
+    const auto vertex = [&](double radius, double turn, double x0, double y0, int k) {
+        const double a = 2 * M_PI * k / n + turn;
+        return Eigen::Vector2d(x0 + radius * std::cos(a), y0 + radius * std::sin(a));
+    };
+    // Signed distance inside a counter-clockwise convex polygon (negative outside near an edge).
+    const auto inside_distance = [&](const Eigen::Vector2d& x, double radius, double turn, double x0, double y0) {
+        double d = 1e300;
+        for (int k = 0; k < n; ++k) {
+            const Eigen::Vector2d a = vertex(radius, turn, x0, y0, k), b = vertex(radius, turn, x0, y0, k + 1);
+            const Eigen::Vector2d e = (b - a).normalized();
+            d = std::min(d, e.x() * (x.y() - a.y()) - e.y() * (x.x() - a.x()));
+        }
+        return d;
+    };
+    const auto outside_distance = [&](const Eigen::Vector2d& x, double radius, double turn, double x0, double y0) {
+        if (inside_distance(x, radius, turn, x0, y0) >= 0) return 0.0;
+        double d = 1e300;
+        for (int k = 0; k < n; ++k) {
+            const Eigen::Vector2d a = vertex(radius, turn, x0, y0, k), b = vertex(radius, turn, x0, y0, k + 1);
+            const double s = std::clamp((x - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+            d = std::min(d, (x - (a + s * (b - a))).norm());
+        }
+        return d;
+    };
+    double P = 0;
+    for (int k = 0; k < n; ++k) P = std::max(P, outside_distance(vertex(r, rz, ox, oy, k), ri, 0, 0, 0));
+    constexpr int kSamples = 400;
+    for (int k = 0; k < n; ++k) {
+        const Eigen::Vector2d a = vertex(ri, 0, 0, 0, k), b = vertex(ri, 0, 0, 0, k + 1);
+        for (int j = 0; j <= kSamples; ++j)
+            P = std::max(P, inside_distance(a + (double(j) / kSamples) * (b - a), r, rz, ox, oy));
+    }
+    return P;
+}
+
+// A peg pressed into its hole's wall, the pose issue 5's throughput batch got stuck on (a pin
+// offset sideways by the model's noise, sliding down its hole with its side up to eps deep in
+// the wall): a fine 64-segment peg, its long side triangles running out past both faces of the
+// plate, in a 64-segment hole, offset by o in [0.3 eps, 2 eps] in a random direction, turned
+// at random, at random heights. The free space in front of the wall is convex (the hole), which
+// the pair test's convex free-space bound uses near the rims too (the plate's faces hide behind
+// the wall's planes). Verdicts, both argument orders, against pressed_peg_depth: clear at or
+// below eps - delta, colliding at or above eps + delta (beyond a 1e-4 margin for the float
+// vertices and the sampling), the depth found never above P; both verdicts must occur.
+TEST(PairTest, PegPressedIntoItsHoleWallAgreesWithClosedForm) {
+    constexpr int kSegments = 64;
+    const Shape pin = shape("peg(r 0.3, h 0.8, 64 inscribed)", cylinder(kPegR, 0.8, kSegments, Polygon::Inscribed));
+    const Shape holed = shape("plate(2 x 2 x 0.4, hole r 0.3, 64 circumscribed)", plate_with_hole(2, 0.4, kPegR, kSegments));
+    constexpr double kSlack = 1e-4;
+    Rng rng(20261225);
+    int must_collide = 0, must_clear = 0;
+    for (int trial = 0; trial < 60; ++trial) {
+        const double o = rng.uniform(0.3 * kEps, 2 * kEps), angle = rng.uniform(-M_PI, M_PI);
+        const double rz = rng.uniform(-M_PI, M_PI);
+        const Pose pa = at(o * std::cos(angle), o * std::sin(angle), rng.uniform(-0.15, 0.15), 0, 0, rz);
+        const double P = pressed_peg_depth(kPegR, kSegments, rz, pa[0], pa[1]);
+        if (P <= kMargin - kSlack) {
+            ++must_clear;
+            expect_verdict(false, pin, pa, holed, kOrigin);
+        } else if (P >= kEps + kDelta + kSlack) {
+            ++must_collide;
+            expect_verdict(true, pin, pa, holed, kOrigin, P);
+        }
+    }
+    EXPECT_GE(must_collide, 15);
+    EXPECT_GE(must_clear, 10);
+}
+
 // Two boxes welded along a common edge (its four faces, two each way, make it non-manifold):
 // not watertight, so no pseudo-normal shortcut, but every edge is walked equally often each
 // way, so the winding number is an integer off the surface and the pair test may use its

@@ -16,6 +16,7 @@
 // semantics).
 #pragma once
 
+#include "sweep/hd/hd_free_space_bound.hpp"
 #include "sweep/hd/hd_planar_region.hpp"
 #include "sweep/hd/hd_queries.hpp"
 
@@ -356,6 +357,10 @@ private:
                 ub = dmin(ub, dmax3(distance_to_region(region_, a), distance_to_region(region_, b),
                                     distance_to_region(region_, c)));
         }
+        // A patch pressed into Y's curved wall (a shaft offset into its bore): no single flat
+        // region is near all of it, but the free space in front of the wall is convex.
+        if (ub >= tol_.eps + tol_.delta && Y_.integer_winding)
+            ub = dmin(ub, free_space_depth_bound(pts, 3, rho + tol_.eps + tol_.delta));
         if (ub < tol_.eps + tol_.delta) {
             contact = true;
             return 0;
@@ -492,8 +497,18 @@ private:
     // outside Y (winding number) proves the whole patch outside: depth 0 everywhere on it.
     // Fills near_ with S (a prefix of it when S overflows kNearCap: then no certificate).
     CADMATE_HD bool free_space(const V3* pts, int npts, V3 g, double rho) {
-        if (!triangles_within(Y_, g, rho + tol_.eps + tol_.delta, near_, kNearCap, &near_count_)) return false;
+        near_centre_ = g;
+        near_complete_ = triangles_within(Y_, g, rho + tol_.eps + tol_.delta, near_, kNearCap, &near_count_);
+        if (!near_complete_) return false;
         return free_space_certificate(pts, npts, g);
+    }
+
+    // hd::free_space_depth_bound over the triangles free_space listed (nothing when the list
+    // overflowed), with this test's scratch.
+    CADMATE_HD double free_space_depth_bound(const V3* pts, int npts, double r) {
+        if (!near_complete_) return kNoDepthBound;
+        return hd::free_space_depth_bound(Y_, near_, near_count_, near_centre_, r, pts, npts, tol_.eps + tol_.delta,
+                                          facing_, is_facing_, kNearCap);
     }
 
     CADMATE_HD bool free_space_certificate(const V3* pts, int npts, V3 g) {
@@ -579,6 +594,8 @@ private:
     uint32_t near_[kNearCap], facing_[kNearCap], touching_[kMaxTouching];
     uint8_t is_facing_[kNearCap];
     uint32_t near_count_ = 0, touching_count_ = 0;
+    bool near_complete_ = false;  // near_ holds every triangle of Y within its radius of near_centre_
+    V3 near_centre_{0, 0, 0};
     PlanarRegion region_;
     const GeomView& X_;
     const GeomView& Y_;

@@ -1,0 +1,132 @@
+// An upper bound on how deep a patch of one part lies inside another (Y, of integer winding
+// number), from convex free space in front of Y's surface. The pair test's flat-region bound
+// (hd_planar_region.hpp) needs Y flat under the whole patch; this one needs only that the
+// free space next to the patch be convex, as in a hole: a pin pressed sideways into its
+// hole's wall (issue 5's throughput batch spent most of its time splitting such patches down
+// to rho < delta, one pose after another along the slide).
+//
+// C = open ball (g, r) n {x : n . (x - p) > kPlaneGap for every plane (n, p) of a set S}, where
+// near[0..count) holds every triangle of Y within r of g. When every listed triangle lies
+// behind some plane of S (no vertex more than kPlaneGap in front), no surface of Y meets C (the
+// rest of the surface misses the ball), so C, convex hence connected, is all outside Y when one
+// point of it is. A point p inside Y is then no deeper than |p - c| for any c in C (the segment
+// from p to c crosses the surface), and for p = sum l_k v_k in the hull of the patch's points
+// v_k, c = sum l_k c_k is in C whenever every c_k is: every point of the hull is at most
+// max_k |v_k - c_k| deep.
+//
+// S: the listed triangles' own planes, those the patch is least behind first (three passes:
+// in front, within half the reach, within the reach), each only when no plane already in S
+// hides its triangle (near a rim: the wall's facets, not the plate's face); then, for a triangle
+// still not hidden, the plane of its neighbour across one of its edges (the plate's face
+// triangles at the rim hide behind the wall facet at their rim edge, which may lie beyond the
+// ball). c_k: v_k pushed along the normal of the plane of S it is most behind, until it is in
+// front of all (a few steps: a wall's planes meet at obtuse angles).
+#pragma once
+
+#include "sweep/hd/hd_queries.hpp"
+
+namespace cadmate::hd {
+
+constexpr double kNoDepthBound = 1e300;
+
+// The bound for the hull of pts[0..npts), or kNoDepthBound when no such C is found or the
+// bound is not below `reach` (the caller's use for it). planes, in_s: scratch of `cap` and
+// `count` entries (planes holds S: 4 t + 3 for triangle t's own plane, 4 t + k for its
+// neighbour's across edge k).
+CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near, uint32_t count, V3 g, double r,
+                                         const V3* pts, int npts, double reach, uint32_t* planes, uint8_t* in_s,
+                                         uint32_t cap) {
+    constexpr double kPlaneGap = 1e-9;  // >> the rounding of a triangle's vertices off its own plane
+    constexpr int kPushes = 8;
+    constexpr uint32_t kOwn = 3;
+    if (!Y.integer_winding || count == 0) return kNoDepthBound;
+    const auto plane = [&](uint32_t e, V3* n, V3* p0) {
+        const uint32_t t = e >> 2, k = e & 3;
+        *p0 = vert(Y, t, k == kOwn ? 0 : int(k));
+        *n = Y.normal[t];
+        if (k == kOwn) return;
+        const V3 m = Y.edge_normal[3 * t + k] - *n;  // edge_normal: the sum of both faces' normals
+        *n = norm(m) > 0.5 ? normalized(m) : V3{0, 0, 0};
+    };
+    const auto behind = [&](uint32_t t, uint32_t e) {
+        V3 n, p0;
+        plane(e, &n, &p0);
+        if (is_zero(n)) return false;
+        for (int k = 0; k < 3; ++k)
+            if (!(dot(vert(Y, t, k) - p0, n) <= kPlaneGap)) return false;
+        return true;
+    };
+    // How far behind t's own plane the patch reaches.
+    const auto reach_behind = [&](uint32_t t) {
+        const V3 n = Y.normal[t], p0 = vert(Y, t, 0);
+        double b = -1e300;
+        for (int k = 0; k < npts; ++k) b = dmax(b, -dot(pts[k] - p0, n));
+        return b;
+    };
+    uint32_t kept = 0, last = 0;
+    const auto hidden = [&](uint32_t t) {
+        for (uint32_t j = 0; j < kept; ++j) {
+            // Neighbouring triangles tend to hide behind the same plane: the last one first.
+            const uint32_t fj = (last + j) % kept;
+            if (behind(t, planes[fj])) {
+                last = fj;
+                return true;
+            }
+        }
+        return false;
+    };
+    for (uint32_t i = 0; i < count; ++i) {
+        in_s[i] = 0;
+        if (is_zero(Y.normal[near[i]])) return kNoDepthBound;
+    }
+    for (int pass = 0; pass < 3; ++pass) {
+        const double limit = 0.5 * pass * reach;
+        for (uint32_t i = 0; i < count && kept < cap; ++i) {
+            const uint32_t t = near[i];
+            if (in_s[i] || reach_behind(t) > limit || hidden(t)) continue;
+            if (!behind(t, 4 * t + kOwn)) return kNoDepthBound;
+            in_s[i] = 1;
+            planes[kept++] = 4 * t + kOwn;
+        }
+    }
+    if (kept == 0) return kNoDepthBound;
+    for (uint32_t i = 0; i < count; ++i) {
+        const uint32_t t = near[i];
+        if (in_s[i] || hidden(t)) continue;
+        bool added = false;
+        for (uint32_t k = 0; k < 3 && !added && kept < cap; ++k)
+            if (behind(t, 4 * t + k)) {
+                planes[kept++] = 4 * t + k;
+                added = true;
+            }
+        if (!added) return kNoDepthBound;
+    }
+    double bound = 0;
+    V3 witness{0, 0, 0};
+    for (int k = 0; k < npts; ++k) {
+        V3 x = pts[k];
+        bool in_front = false;
+        for (int step = 0; step <= kPushes && !in_front; ++step) {
+            double worst = 1e300;
+            V3 worst_n{0, 0, 0};
+            for (uint32_t j = 0; j < kept; ++j) {
+                V3 n, p0;
+                plane(planes[j], &n, &p0);
+                const double h = dot(x - p0, n);
+                if (h < worst) {
+                    worst = h;
+                    worst_n = n;
+                }
+            }
+            in_front = worst > 2 * kPlaneGap;
+            if (!in_front && step < kPushes) x = x + (3 * kPlaneGap - worst) * worst_n;
+        }
+        if (!in_front || !(norm(x - g) < r)) return kNoDepthBound;
+        bound = dmax(bound, norm(x - pts[k]));
+        if (!(bound < reach)) return kNoDepthBound;
+        if (k == 0) witness = x;
+    }
+    return inside(Y, witness) ? kNoDepthBound : bound;
+}
+
+}  // namespace cadmate::hd
