@@ -16,11 +16,13 @@
 //
 // S: the listed triangles' own planes, those the patch is least behind first (three passes:
 // in front, within half the reach, within the reach), each only when no plane already in S
-// hides its triangle (near a rim: the wall's facets, not the plate's face); then, for a triangle
-// still not hidden, the plane of its neighbour across one of its edges (the plate's face
-// triangles at the rim hide behind the wall facet at their rim edge, which may lie beyond the
-// ball). c_k: v_k pushed along the normal of the plane of S it is most behind, until it is in
-// front of all (a few steps: a wall's planes meet at obtuse angles).
+// hides its triangle (near a rim: the wall's facets, not the plate's face). c_k: v_k pushed
+// along the normal of the plane of S it is most behind, until it is in front of all (a few
+// steps: a wall's planes meet at obtuse angles); the bound fails here, before the triangles
+// farther behind are looked at, when it is not below the reach. Then, for each triangle still
+// not hidden, the plane of its neighbour across one of its edges joins S if it hides the
+// triangle and leaves every c_k in front (the plate's face triangles at the rim hide behind
+// the wall facet at their rim edge, which may lie beyond the ball).
 #pragma once
 
 #include "sweep/hd/hd_queries.hpp"
@@ -29,7 +31,7 @@ namespace cadmate::hd {
 
 constexpr double kNoDepthBound = 1e300;
 
-// The bound for the hull of pts[0..npts), or kNoDepthBound when no such C is found or the
+// The bound for the hull of pts[0..npts) (npts <= 3), or kNoDepthBound when no such C is found or the
 // bound is not below `reach` (the caller's use for it). planes, in_s: scratch of `cap` and
 // `count` entries (planes holds S: 4 t + 3 for triangle t's own plane, 4 t + k for its
 // neighbour's across edge k).
@@ -56,12 +58,13 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
             if (!(dot(vert(Y, t, k) - p0, n) <= kPlaneGap)) return false;
         return true;
     };
-    // How far behind t's own plane the patch reaches.
-    const auto reach_behind = [&](uint32_t t) {
+    // How far behind t's own plane the patch reaches, in classes: 0 in front, 1 within half
+    // the reach, 2 within the reach, 3 beyond.
+    const auto behind_class = [&](uint32_t t) -> uint8_t {
         const V3 n = Y.normal[t], p0 = vert(Y, t, 0);
         double b = -1e300;
         for (int k = 0; k < npts; ++k) b = dmax(b, -dot(pts[k] - p0, n));
-        return b;
+        return b <= 0 ? 0 : b <= 0.5 * reach ? 1 : b <= reach ? 2 : 3;
     };
     uint32_t kept = 0, last = 0;
     const auto hidden = [&](uint32_t t) {
@@ -75,34 +78,32 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
         }
         return false;
     };
+    // in_s[i]: the class while undecided, kInS once t's own plane is in S, kHidden once a plane
+    // of S hides t (S only grows, so it stays hidden).
+    constexpr uint8_t kInS = 0x80, kHidden = 0x40;
     for (uint32_t i = 0; i < count; ++i) {
-        in_s[i] = 0;
         if (is_zero(Y.normal[near[i]])) return kNoDepthBound;
+        in_s[i] = behind_class(near[i]);
     }
-    for (int pass = 0; pass < 3; ++pass) {
-        const double limit = 0.5 * pass * reach;
+    for (uint8_t pass = 0; pass < 3; ++pass)
         for (uint32_t i = 0; i < count && kept < cap; ++i) {
+            if (in_s[i] != pass) continue;
             const uint32_t t = near[i];
-            if (in_s[i] || reach_behind(t) > limit || hidden(t)) continue;
+            if (hidden(t)) {
+                in_s[i] = kHidden;
+                continue;
+            }
             if (!behind(t, 4 * t + kOwn)) return kNoDepthBound;
-            in_s[i] = 1;
+            in_s[i] = kInS;
             planes[kept++] = 4 * t + kOwn;
         }
-    }
     if (kept == 0) return kNoDepthBound;
-    for (uint32_t i = 0; i < count; ++i) {
-        const uint32_t t = near[i];
-        if (in_s[i] || hidden(t)) continue;
-        bool added = false;
-        for (uint32_t k = 0; k < 3 && !added && kept < cap; ++k)
-            if (behind(t, 4 * t + k)) {
-                planes[kept++] = 4 * t + k;
-                added = true;
-            }
-        if (!added) return kNoDepthBound;
-    }
+    // The points c_k for the planes so far (the bound fails early, before the triangles far
+    // behind are looked at); neighbour planes added below must leave every c_k in front.
+    constexpr int kMaxPts = 3;
+    if (npts > kMaxPts) return kNoDepthBound;
+    V3 c[kMaxPts];
     double bound = 0;
-    V3 witness{0, 0, 0};
     for (int k = 0; k < npts; ++k) {
         V3 x = pts[k];
         bool in_front = false;
@@ -124,8 +125,26 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
         if (!in_front || !(norm(x - g) < r)) return kNoDepthBound;
         bound = dmax(bound, norm(x - pts[k]));
         if (!(bound < reach)) return kNoDepthBound;
-        if (k == 0) witness = x;
+        c[k] = x;
     }
+    for (uint32_t i = 0; i < count; ++i) {
+        if (in_s[i] == kInS || in_s[i] == kHidden) continue;
+        const uint32_t t = near[i];
+        if (hidden(t)) continue;
+        bool added = false;
+        for (uint32_t k = 0; k < 3 && !added && kept < cap; ++k) {
+            if (!behind(t, 4 * t + k)) continue;
+            V3 n, p0;
+            plane(4 * t + k, &n, &p0);
+            bool keeps_c = true;
+            for (int m = 0; m < npts && keeps_c; ++m) keeps_c = dot(c[m] - p0, n) > 2 * kPlaneGap;
+            if (!keeps_c) continue;
+            planes[kept++] = 4 * t + k;
+            added = true;
+        }
+        if (!added) return kNoDepthBound;
+    }
+    const V3 witness = c[0];
     return inside(Y, witness) ? kNoDepthBound : bound;
 }
 
