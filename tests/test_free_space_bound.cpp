@@ -16,6 +16,7 @@
 #include "collision_reference.hpp"
 #include "core/rng.hpp"
 #include "mesh_builders.hpp"
+#include "near_surface_triangles.hpp"
 #include "sweep/hd/hd_free_space_bound.hpp"
 #include "sweep/part_geometry.hpp"
 
@@ -35,27 +36,6 @@ struct Tally {
     double worst_slack = 1e300;  // least (bound - deepest grid point) over bounded triangles
 };
 
-// A random triangle around a point of a random face of `mesh`, offset along the face's normal
-// by o in [-1.5 eps, 0.5 eps] (negative: inside), of size up to `size`: in the face's plane,
-// or tilted. Returns its triangle index (to tell the hole's wall from the plate's faces).
-size_t near_surface_triangle(const PartGeometry& g, Rng& rng, double size, hd::V3 out[3]) {
-    const size_t t = size_t(rng.uniform(0, double(g.tri.size()) - 1e-9));
-    const auto& tr = g.tri[t];
-    double u = rng.uniform(0, 1), v = rng.uniform(0, 1);
-    if (u + v > 1) u = 1 - u, v = 1 - v;
-    const Vec3 n = g.normal[t];
-    const Vec3 p = g.v[tr[0]] + u * (g.v[tr[1]] - g.v[tr[0]]) + v * (g.v[tr[2]] - g.v[tr[0]]) +
-                   rng.uniform(-1.5 * kEps, 0.5 * kEps) * n;
-    const bool flat = rng.uniform(0, 1) < 0.6;
-    for (int k = 0; k < 3; ++k) {
-        Vec3 d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
-        if (flat) d -= d.dot(n) * n;
-        const Vec3 q = p + size * rng.uniform(0.1, 1) * d;
-        out[k] = hd::V3{q.x(), q.y(), q.z()};
-    }
-    return t;
-}
-
 void check_case(const Case& c, uint64_t seed, int trials, Tally& tally, bool wall_of_hole_is_vertical) {
     const auto geom = build_part_geometry(c.mesh);
     ASSERT_TRUE(geom->integer_winding) << c.name;
@@ -67,7 +47,9 @@ void check_case(const Case& c, uint64_t seed, int trials, Tally& tally, bool wal
     for (int trial = 0; trial < trials; ++trial) {
         hd::V3 pts[3];
         const double size = rng.uniform(0.002, 0.08);
-        const size_t face = near_surface_triangle(*geom, rng, size, pts);
+        // Offset along the face's normal by [-1.5 eps, 0.5 eps] (negative: inside).
+        const size_t face =
+            test_meshes::near_surface_triangle(*geom, rng, {-1.5 * kEps, 0.5 * kEps, size, 0.6, 0.1}, pts);
         const hd::V3 g = (pts[0] + pts[1] + pts[2]) / 3.0;
         const double rho = std::max({hd::norm(pts[0] - g), hd::norm(pts[1] - g), hd::norm(pts[2] - g)});
         const double r = rho + kReach;

@@ -11,6 +11,7 @@
 
 #include "core/rng.hpp"
 #include "mesh_builders.hpp"
+#include "near_surface_triangles.hpp"
 #include "sweep/hd/hd_queries.hpp"
 #include "sweep/part_geometry.hpp"
 
@@ -25,24 +26,6 @@ std::vector<std::shared_ptr<const PartGeometry>> curved_parts() {
 }
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
-
-// A random triangle near g's surface: around a point of a random face, offset along its
-// normal by up to +-`offset`, of size up to `size`, either in the face's plane or tilted.
-void near_surface_triangle(const PartGeometry& g, Rng& rng, double offset, double size, hd::V3 out[3]) {
-    const size_t t = size_t(rng.uniform(0, double(g.tri.size()) - 1e-9));
-    const auto& tr = g.tri[t];
-    double u = rng.uniform(0, 1), v = rng.uniform(0, 1);
-    if (u + v > 1) u = 1 - u, v = 1 - v;
-    const Vec3 n = g.normal[t];
-    const Vec3 p = g.v[tr[0]] + u * (g.v[tr[1]] - g.v[tr[0]]) + v * (g.v[tr[2]] - g.v[tr[0]]) +
-                   rng.uniform(-offset, offset) * n;
-    const bool flat = rng.uniform(0, 1) < 0.5;
-    for (int k = 0; k < 3; ++k) {
-        Vec3 d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
-        if (flat) d -= d.dot(n) * n;
-        out[k] = to_hd(p + size * rng.uniform(0.05, 1) * d);
-    }
-}
 
 }  // namespace
 
@@ -87,7 +70,7 @@ TEST(NodeSlabs, QueriesMatchBruteForceAndTheSlablessView) {
         ASSERT_NE(with.slabs, nullptr);
         for (int trial = 0; trial < 400; ++trial) {
             hd::V3 q[3];
-            near_surface_triangle(*g, rng, 0.03, trial % 2 ? 0.02 : 0.15, q);
+            test_meshes::near_surface_triangle(*g, rng, {-0.03, 0.03, trial % 2 ? 0.02 : 0.15, 0.5, 0.05}, q);
             // Brute force: every triangle the separating-axis test cannot prove disjoint, and
             // the least distance to the others.
             std::vector<uint32_t> expect;
