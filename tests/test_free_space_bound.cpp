@@ -36,7 +36,7 @@ struct Tally {
     double worst_slack = 1e300;  // least (bound - deepest grid point) over bounded triangles
 };
 
-void check_case(const Case& c, uint64_t seed, int trials, Tally& tally, bool wall_of_hole_is_vertical) {
+void check_case(const Case& c, uint64_t seed, int trials, Tally& tally, bool count_pressed) {
     const auto geom = build_part_geometry(c.mesh);
     ASSERT_TRUE(geom->integer_winding) << c.name;
     const hd::GeomView Y = view(*geom);
@@ -65,7 +65,7 @@ void check_case(const Case& c, uint64_t seed, int trials, Tally& tally, bool wal
         ++tally.tried;
         // Pressed into the hole's wall: a vertical face of the hole (|n.z| = 0) well inside the
         // plate's thickness, the triangle inside.
-        const bool pressed = wall_of_hole_is_vertical && std::abs(geom->normal[face].z()) < 1e-6 &&
+        const bool pressed = count_pressed && std::abs(geom->normal[face].z()) < 1e-6 &&
                              std::abs(g.z) < 0.1 && ref::depth(placed, Vec3(g.x, g.y, g.z)) > 0.2 * kEps &&
                              size < 0.02;
         tally.pressed_tried += pressed;

@@ -41,7 +41,8 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
     constexpr double kPlaneGap = 1e-9;  // >> the rounding of a triangle's vertices off its own plane
     constexpr int kPushes = 8;
     constexpr uint32_t kOwn = 3;
-    if (!Y.integer_winding || count == 0) return kNoDepthBound;
+    constexpr int kMaxPts = 3;
+    if (!Y.integer_winding || count == 0 || npts > kMaxPts) return kNoDepthBound;
     const auto plane = [&](uint32_t e, V3* n, V3* p0) {
         const uint32_t t = e >> 2, k = e & 3;
         *p0 = vert(Y, t, k == kOwn ? 0 : int(k));
@@ -50,13 +51,16 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
         const V3 m = Y.edge_normal[3 * t + k] - *n;  // edge_normal: the sum of both faces' normals
         *n = norm(m) > 0.5 ? normalized(m) : V3{0, 0, 0};
     };
-    const auto behind = [&](uint32_t t, uint32_t e) {
-        V3 n, p0;
-        plane(e, &n, &p0);
+    const auto behind_plane = [&](uint32_t t, V3 n, V3 p0) {
         if (is_zero(n)) return false;
         for (int k = 0; k < 3; ++k)
             if (!(dot(vert(Y, t, k) - p0, n) <= kPlaneGap)) return false;
         return true;
+    };
+    const auto behind = [&](uint32_t t, uint32_t e) {
+        V3 n, p0;
+        plane(e, &n, &p0);
+        return behind_plane(t, n, p0);
     };
     // How far behind t's own plane the patch reaches, in classes: 0 in front, 1 within half
     // the reach, 2 within the reach, 3 beyond.
@@ -100,8 +104,6 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
     if (kept == 0) return kNoDepthBound;
     // The points c_k for the planes so far (the bound fails early, before the triangles far
     // behind are looked at); neighbour planes added below must leave every c_k in front.
-    constexpr int kMaxPts = 3;
-    if (npts > kMaxPts) return kNoDepthBound;
     V3 c[kMaxPts];
     double bound = 0;
     for (int k = 0; k < npts; ++k) {
@@ -133,9 +135,9 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
         if (hidden(t)) continue;
         bool added = false;
         for (uint32_t k = 0; k < 3 && !added && kept < cap; ++k) {
-            if (!behind(t, 4 * t + k)) continue;
             V3 n, p0;
             plane(4 * t + k, &n, &p0);
+            if (!behind_plane(t, n, p0)) continue;
             bool keeps_c = true;
             for (int m = 0; m < npts && keeps_c; ++m) keeps_c = dot(c[m] - p0, n) > 2 * kPlaneGap;
             if (!keeps_c) continue;
@@ -144,8 +146,7 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
         }
         if (!added) return kNoDepthBound;
     }
-    const V3 witness = c[0];
-    return inside(Y, witness) ? kNoDepthBound : bound;
+    return inside(Y, c[0]) ? kNoDepthBound : bound;  // c[0], in C, is the witness
 }
 
 }  // namespace cadmate::hd

@@ -360,7 +360,7 @@ private:
         // A patch pressed into Y's curved wall (a shaft offset into its bore): no single flat
         // region is near all of it, but the free space in front of the wall is convex.
         if (ub >= tol_.eps + tol_.delta && Y_.integer_winding)
-            ub = dmin(ub, free_space_depth_bound(pts, 3, rho + tol_.eps + tol_.delta));
+            ub = dmin(ub, free_space_depth_bound(pts, 3));
         if (ub < tol_.eps + tol_.delta) {
             contact = true;
             return 0;
@@ -498,16 +498,17 @@ private:
     // Fills near_ with S (a prefix of it when S overflows kNearCap: then no certificate).
     CADMATE_HD bool free_space(const V3* pts, int npts, V3 g, double rho) {
         near_centre_ = g;
-        near_complete_ = triangles_within(Y_, g, rho + tol_.eps + tol_.delta, near_, kNearCap, &near_count_);
+        near_radius_ = rho + tol_.eps + tol_.delta;
+        near_complete_ = triangles_within(Y_, g, near_radius_, near_, kNearCap, &near_count_);
         if (!near_complete_) return false;
         return free_space_certificate(pts, npts, g);
     }
 
     // hd::free_space_depth_bound over the triangles free_space listed (nothing when the list
     // overflowed), with this test's scratch.
-    CADMATE_HD double free_space_depth_bound(const V3* pts, int npts, double r) {
+    CADMATE_HD double free_space_depth_bound(const V3* pts, int npts) {
         if (!near_complete_) return kNoDepthBound;
-        return hd::free_space_depth_bound(Y_, near_, near_count_, near_centre_, r, pts, npts, tol_.eps + tol_.delta,
+        return hd::free_space_depth_bound(Y_, near_, near_count_, near_centre_, near_radius_, pts, npts, tol_.eps + tol_.delta,
                                           facing_, is_facing_, kNearCap);
     }
 
@@ -594,8 +595,9 @@ private:
     uint32_t near_[kNearCap], facing_[kNearCap], touching_[kMaxTouching];
     uint8_t is_facing_[kNearCap];
     uint32_t near_count_ = 0, touching_count_ = 0;
-    bool near_complete_ = false;  // near_ holds every triangle of Y within its radius of near_centre_
+    bool near_complete_ = false;  // near_ holds every triangle of Y within near_radius_ of near_centre_
     V3 near_centre_{0, 0, 0};
+    double near_radius_ = 0;
     PlanarRegion region_;
     const GeomView& X_;
     const GeomView& Y_;
