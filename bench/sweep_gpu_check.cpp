@@ -67,12 +67,12 @@ std::string rounds_json(const gpu::GpuSweepStats& st) {
                       "\"test_ms\": %.1f, \"gpu_test_ms\": %.1f, "
                       "\"test_item_max_ms\": %.2f, \"test_item_sum_ms\": %.1f, \"cert_tries\": %llu, "
                       "\"cert_proven\": %llu, \"cert_pieces\": %llu, \"deferred_pieces\": %llu, \"cert_ms\": %.1f, \"piece_max_ms\": %.2f, "
-                      "\"piece_sum_ms\": %.1f}",
+                      "\"piece_sum_ms\": %.1f, \"handed\": %llu}",
                       out.size() > 1 ? ", " : "", r.stride, (unsigned long long)r.items, (unsigned long long)r.shallow,
                       (unsigned long long)r.deferred, r.test_ms, r.gpu_test_ms, r.test_item_max_ms, r.test_item_sum_ms, (unsigned long long)r.cert_tries,
                       (unsigned long long)r.cert_proven, (unsigned long long)r.cert_pieces,
                       (unsigned long long)r.deferred_pieces, r.cert_ms, r.piece_max_ms,
-                      r.piece_sum_ms);
+                      r.piece_sum_ms, (unsigned long long)r.handed);
         out += buf;
     }
     return out + "]";
@@ -136,13 +136,16 @@ int run(std::vector<Assembly> assemblies, size_t per, uint64_t seed, const char*
                     "\"gpu_cpu_mismatches\": %zu, \"cpu_dense_default_mismatches\": %s, \"gpu_seconds\": %.3f, "
                     "\"gpu_upload_ms\": %.1f, \"gpu_integrate_ms\": %.1f, \"gpu_sweep_ms\": %.1f, "
                     "\"gpu_download_ms\": %.1f, \"poses\": %llu, \"items\": %llu, \"items_tested\": %llu, "
-                    "\"items_shallow\": %llu, \"chunks_proven\": %llu, \"chunk_tries\": %llu, \"cpu_seconds\": %.3f, "
+                    "\"items_shallow\": %llu, \"chunks_proven\": %llu, \"chunk_tries\": %llu, \"cpu_moves\": %llu, "
+                    "\"handed_moves\": %llu, \"stolen_moves\": %llu, \"cpu_wait_ms\": %.1f, \"cpu_seconds\": %.3f, "
                     "\"cpu_threads\": %d, \"cpu_dense_seconds\": %.3f, \"speedup\": %.2f, \"rounds\": %s}\n",
                     source, gpu::sweep_tuning_text(tuning).c_str(), ex.size(), refs.size(), collided, mismatches,
                     dense ? std::to_string(dense_mismatches).c_str() : "null", gpu_s, st.upload_ms, st.integrate_ms,
                     st.sweep_ms, st.download_ms, (unsigned long long)st.poses, (unsigned long long)st.items,
                     (unsigned long long)st.tested, (unsigned long long)st.shallow_tests,
-                    (unsigned long long)st.chunks_proven, (unsigned long long)st.chunk_tries, cpu_s,
+                    (unsigned long long)st.chunks_proven, (unsigned long long)st.chunk_tries,
+                    (unsigned long long)st.cpu_moves, (unsigned long long)st.handed_moves,
+                    (unsigned long long)st.stolen_moves, st.cpu_wait_ms, cpu_s,
                     tbb::this_task_arena::max_concurrency(), dense_s, gpu_s > 0 ? cpu_s / gpu_s : 0.0,
                     rounds_json(st).c_str());
         std::fflush(stdout);

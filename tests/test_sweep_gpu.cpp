@@ -24,6 +24,7 @@
 #include "data/embedded_default.hpp"
 #include "parse/rollout_reader.hpp"
 #include "rollout_records.hpp"
+#include "sweep_batch.hpp"
 #include "execute/execute.hpp"
 #include "synth/random_rollout.hpp"
 #include "synth/synth.hpp"
@@ -36,6 +37,10 @@ using namespace cadmate;
 
 namespace {
 
+using test::Batch;
+using test::make_batch;
+using test::small_synthetic;
+
 #if defined(CADMATE_HAVE_CUDA)
 #define SKIP_WITHOUT_GPU()                                                                       \
     do {                                                                                         \
@@ -44,41 +49,6 @@ namespace {
 #else
 #define SKIP_WITHOUT_GPU() GTEST_SKIP() << "built without CUDA: GPU sweep not run"
 #endif
-
-struct Batch {
-    std::vector<Assembly> assemblies;
-    GeometryCache cache;
-    std::vector<std::shared_ptr<const AssemblyGeometry>> geometry;
-    std::vector<Execution> executions;
-    std::vector<SweepMoveRef> refs;
-};
-
-void make_batch(Batch& b, std::vector<Assembly> assemblies, size_t per_assembly, uint64_t seed) {
-    b.assemblies = std::move(assemblies);
-    b.executions.reserve(b.assemblies.size() * per_assembly);
-    for (size_t i = 0; i < b.assemblies.size(); ++i) {
-        b.geometry.push_back(b.cache.get(b.assemblies[i]));
-        for (size_t k = 0; k < per_assembly; ++k) {
-            Rng rng = Rng::stream(seed, i, k);
-            b.executions.push_back(random_rollout(b.assemblies[i], rng));
-        }
-    }
-    for (size_t e = 0; e < b.executions.size(); ++e) {
-        const size_t i = e / per_assembly;
-        for (const ExecutedMove& mv : b.executions[e].moves)
-            b.refs.push_back({&b.assemblies[i], b.geometry[i].get(), &mv});
-    }
-}
-
-std::vector<Assembly> small_synthetic(uint64_t seed, int count) {
-    SynthOptions so;
-    so.seed = seed;
-    so.count = count;
-    so.min_parts = 2;
-    so.max_parts = 6;
-    so.segments = 8;
-    return synth_dataset(so);
-}
 
 void expect_same(const TurnCollision& cpu, const TurnCollision& gpu, size_t i) {
     ASSERT_EQ(cpu.collided, gpu.collided) << "move " << i;
@@ -93,7 +63,8 @@ void expect_same(const TurnCollision& cpu, const TurnCollision& gpu, size_t i) {
 // GPU schedules to compare with the CPU (results must not depend on them): the built-in one,
 // the rounds of the twenty-third session without split certificates or deferred tests, and
 // a fine split with long first strides in the kernels of 128 registers, deferring every test
-// that runs past 1 ms to the CPU.
+// that runs past 1 ms to the CPU, and the two CPU shares: the moves of tests past 1 ms handed
+// to CPU threads whole, and idle CPU threads stealing moves.
 std::vector<gpu::GpuSweepTuning> tunings() {
     gpu::GpuSweepTuning plain, fine;
     plain.strides = {64, 16, 4, 1};
@@ -103,7 +74,12 @@ std::vector<gpu::GpuSweepTuning> tunings() {
     fine.cert_split = 64;
     fine.test_min_blocks = 8;
     fine.defer_ms = 1;  // many tests given up and run again on the CPU
-    return {gpu::GpuSweepTuning{}, plain, fine};
+    // Whole moves to the CPU's sweep_move: those of tests past 1 ms (many), and stolen ones.
+    gpu::GpuSweepTuning handing, stealing;
+    handing.defer_ms = 1;
+    handing.cpu_share = 1;
+    stealing.cpu_share = 2;
+    return {gpu::GpuSweepTuning{}, plain, fine, handing, stealing};
 }
 
 // Sets a tuning for one scope and puts the previous one back.
@@ -185,6 +161,12 @@ TEST(GpuSweep, MatchesCpuSweepOnRandomSyntheticRollouts) {
         EXPECT_GT(st.tested, 0u);
         EXPECT_LT(st.tested, st.items);  // conservative advancement skipped some items
         EXPECT_EQ(st.round_stats.size(), t.strides.size());
+        if (t.cpu_share == 1 && t.defer_ms == 1) {  // both processors gave results
+            EXPECT_GT(st.handed_moves, 0u);
+            EXPECT_LT(st.cpu_moves, st.moves);
+        }
+        if (t.cpu_share == 0) EXPECT_EQ(st.cpu_moves, 0u);
+        EXPECT_EQ(st.cpu_moves, st.handed_moves + st.stolen_moves);  // none over-long here
       }
     }
 #endif
@@ -404,18 +386,23 @@ TEST(GpuSweepTuning, TextRoundTripsAndBadSettingsAreRefused) {
     EXPECT_EQ(t.cert_split, 16u);
     EXPECT_EQ(t.test_min_blocks, 1u);
     EXPECT_EQ(t.defer_ms, 20u);  // the defaults for the fields left out
-    EXPECT_EQ(gpu::sweep_tuning_text(t), "1024,256,64,16,4,1/16/1/20");
-    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("1/1")), "1/1/1/20");
-    const gpu::GpuSweepTuning all = gpu::parse_sweep_tuning("64,1/4/8/0");
+    EXPECT_EQ(t.cpu_share, gpu::GpuSweepTuning{}.cpu_share);
+    const std::string share = "/" + std::to_string(gpu::GpuSweepTuning{}.cpu_share);
+    EXPECT_EQ(gpu::sweep_tuning_text(t), "1024,256,64,16,4,1/16/1/20" + share);
+    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("1/1")), "1/1/1/20" + share);
+    const gpu::GpuSweepTuning all = gpu::parse_sweep_tuning("64,1/4/8/0/2");
     EXPECT_EQ(all.test_min_blocks, 8u);
     EXPECT_EQ(all.defer_ms, 0u);
-    EXPECT_EQ(gpu::sweep_tuning_text(all), "64,1/4/8/0");
+    EXPECT_EQ(all.cpu_share, 2u);
+    EXPECT_EQ(gpu::sweep_tuning_text(all), "64,1/4/8/0/2");
+    EXPECT_EQ(gpu::parse_sweep_tuning("64,1/4/8/0/0").cpu_share, 0u);
     EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning(gpu::sweep_tuning_text(gpu::GpuSweepTuning{}))),
               gpu::sweep_tuning_text(gpu::GpuSweepTuning{}));
     for (const char* bad : {"", "64,16,4,1", "64,16,4/8", "64,16,4,1/0", "64,16,4,1/65", "16,64,1/4", "64,64,1/4",
                             "64,,1/4", "64,-4,1/4", "64,16,1/x", "1e3,1/4", "9999999999,1/4", "64,16,4,1/16/2",
                             "64,16,4,1/16/", "64,16,4,1/16/8/8/8", "64,16,4,1//8", "64,1/4/1/60001",
-                            "64,1/4/1/-1", "64,1/4/1/1234567"}) {
+                            "64,1/4/1/-1", "64,1/4/1/1234567", "64,1/4/1/20/3", "64,1/4/1/20/12",
+                            "64,1/4/1/20/", "64,1/4/1/20/x", "64,1/4/1/20/1/1"}) {
         try {
             gpu::parse_sweep_tuning(bad);
             ADD_FAILURE() << "accepted '" << bad << "'";

@@ -148,19 +148,23 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
         spdlog::info("gpu sweep: {} moves ({} identical to an earlier one, not swept again), {} dense poses, "
                      "{} (pose, part) items, {} tested in {} rounds ({} under chunk certificates, {}/{} proven) | "
                      "upload {:.1f} ms ({} geometries new, {} cached), integration {:.1f} ms, sweep {:.1f} ms, "
-                     "results {:.1f} ms{}",
+                     "results {:.1f} ms{}{}",
                      b.refs.size(), b.refs.size() - b.distinct.refs.size(), stats.poses, stats.items, stats.tested,
                      stats.rounds, stats.shallow_tests, stats.chunks_proven, stats.chunk_tries, stats.upload_ms,
                      stats.cache_misses, stats.cache_hits, stats.integrate_ms, stats.sweep_ms, stats.download_ms,
-                     stats.cpu_moves ? fmt::format(" ({} over-long moves on the CPU)", stats.cpu_moves) : "");
+                     stats.cpu_moves ? fmt::format(" ({} moves swept on the CPU: {} handed over, {} stolen, the rest "
+                                                   "over-long)",
+                                                   stats.cpu_moves, stats.handed_moves, stats.stolen_moves)
+                                     : "",
+                     stats.cpu_moves ? fmt::format(", waited {:.1f} ms for the CPU's moves", stats.cpu_wait_ms) : "");
         std::string rounds;
         for (const gpu::GpuRoundStats& r : stats.round_stats)
             rounds += fmt::format("{}stride {}: {} items ({} shallow, {} deferred to the CPU) {:.1f} ms ({:.1f} on the "
                                   "GPU), longest {:.2f} ms; {} certificates ({} proven, {} pieces, {} deferred) {:.1f} ms, "
-                                  "longest piece {:.2f} ms",
+                                  "longest piece {:.2f} ms; {} moves handed to the CPU",
                                   rounds.empty() ? "" : " | ", r.stride, r.items, r.shallow, r.deferred, r.test_ms,
                                   r.gpu_test_ms, r.test_item_max_ms, r.cert_tries, r.cert_proven, r.cert_pieces,
-                                  r.deferred_pieces, r.cert_ms, r.piece_max_ms);
+                                  r.deferred_pieces, r.cert_ms, r.piece_max_ms, r.handed);
         spdlog::info("gpu sweep rounds ({}): {}", gpu::sweep_tuning_text(gpu::sweep_tuning()), rounds);
         if (totals) {
             totals->poses += stats.poses;

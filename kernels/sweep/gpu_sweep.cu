@@ -41,6 +41,7 @@
 #include "sweep/hd/hd_chunk_certificate.hpp"
 #include "sweep/hd/hd_pair_test.hpp"
 #include "sweep/chunk_certificate.hpp"
+#include "sweep/cpu_move_pool.hpp"
 #include "sweep/pair_test.hpp"
 
 namespace cadmate::gpu {
@@ -221,13 +222,14 @@ struct CertPiece {
 __global__ void cert_motion_kernel(const uint2* work, const unsigned int* certs, unsigned int n, RoundCounters* rc,
                                    uint32_t stride, const hd::PoseDesc* poses, const hd::MoveDesc* moves,
                                    const hd::OtherDesc* others, const double* actions, hd::ChunkMotion* motions,
-                                   uint2* pair, uint32_t* q1_out, unsigned int* failed) {
+                                   uint2* pair, uint32_t* q1_out, uint32_t* move_out, unsigned int* failed) {
     const unsigned int c = blockIdx.x * blockDim.x + threadIdx.x;
     if (c >= n) return;
     q1_out[c] = 0;
     failed[c] = 1;
     const uint2 w = work[certs[c]];
     const hd::PoseDesc& pd = poses[w.x];
+    move_out[c] = pd.move;
     const hd::MoveDesc& m = moves[pd.move];
     const uint32_t last = m.first_pose + m.num_poses - 1;
     uint32_t q1 = w.x + stride < last ? w.x + stride : last;
@@ -299,19 +301,29 @@ __global__ void __launch_bounds__(kTestThreads, MinBlocks) piece_kernel(const Ce
     atomicMax(&rc->piece_max_ns, my_max_ns);
 }
 
-// The deferred pieces with their certificates' motions and parts, for the host.
+// The deferred pieces with their certificates' motions, parts and moves (cert_move: null
+// where the certificates belong to no move of a sweep), for the host.
 struct DeferredPiece {
     CertPiece piece;
     hd::ChunkMotion motion;
     uint2 pair;
+    uint32_t move;
 };
 
 __global__ void gather_pieces_kernel(const unsigned int* deferred, unsigned int n, const CertPiece* pieces,
-                                     const hd::ChunkMotion* motions, const uint2* pair, DeferredPiece* out) {
+                                     const hd::ChunkMotion* motions, const uint2* pair, const uint32_t* cert_move,
+                                     DeferredPiece* out) {
     const unsigned int k = blockIdx.x * blockDim.x + threadIdx.x;
     if (k >= n) return;
     const CertPiece p = pieces[deferred[k]];
-    out[k] = DeferredPiece{p, motions[p.cert], pair[p.cert]};
+    out[k] = DeferredPiece{p, motions[p.cert], pair[p.cert], cert_move ? cert_move[p.cert] : 0u};
+}
+
+// Moves the CPU has claimed (CpuMovePool): a first hit at key 0 precedes every item, so no
+// round selects or tests theirs again (the host takes their results from the CPU).
+__global__ void drop_moves_kernel(const uint32_t* moves, unsigned int n, unsigned long long* first_hit) {
+    const unsigned int k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k < n) first_hit[moves[k]] = 0;
 }
 
 __global__ void fail_kernel(const unsigned int* certs, unsigned int n, unsigned int* failed) {
@@ -475,11 +487,12 @@ int persistent_blocks(Kernel kernel) {
 
 // Device scratch of the certificates of one round (kept across rounds).
 struct CertBuffers {
-    DeviceBuffer motions, pair, q1, failed, pieces, deferred;
+    DeviceBuffer motions, pair, q1, move, failed, pieces, deferred;
     void reserve_for(unsigned int n, uint32_t split) {
         motions.reserve(sizeof(hd::ChunkMotion) * n);
         pair.reserve(sizeof(uint2) * n);
         q1.reserve(sizeof(uint32_t) * n);
+        move.reserve(sizeof(uint32_t) * n);
         failed.reserve(sizeof(unsigned int) * n);
         pieces.reserve(sizeof(CertPiece) * size_t(n) * 2 * (split + 1));
         deferred.reserve(sizeof(unsigned int) * size_t(n) * 2 * (split + 1));
@@ -489,10 +502,13 @@ struct CertBuffers {
 // The n certificates whose motions, pairs and failed flags (0: to try) are in cb: splits them
 // into pieces and runs every piece, those past the deadline again on the CPU's cores (with
 // the host geometry `parts`, indexed as the pairs are); failed then says which hold. rc's
-// piece counters must be 0. Returns the pieces deferred.
+// piece counters must be 0. Returns the pieces deferred. With `hand_over` (cb.move filled by
+// cert_motion_kernel), a deferred piece instead fails its certificate (no proof: its poses
+// keep their full tests) and its move goes on *hand_over, for the CPU to sweep whole.
 unsigned int run_certificates(unsigned int n, CertBuffers& cb, const hd::GeomView* d_geoms,
                               const std::vector<std::shared_ptr<const PartGeometry>>& parts, double eps,
-                              const GpuSweepTuning& tuning, RoundCounters* rc) {
+                              const GpuSweepTuning& tuning, RoundCounters* rc,
+                              std::vector<uint32_t>* hand_over = nullptr) {
     expand_kernel<<<blocks(n, 64), 64>>>(cb.motions.as<const hd::ChunkMotion>(), cb.pair.as<const uint2>(), n, d_geoms,
                                          eps, tuning.cert_split, cb.failed.as<unsigned int>(), cb.pieces.as<CertPiece>(),
                                          &rc->piece_count);
@@ -511,16 +527,22 @@ unsigned int run_certificates(unsigned int n, CertBuffers& cb, const hd::GeomVie
     DeviceBuffer d_items(sizeof(DeferredPiece) * nd);
     gather_pieces_kernel<<<blocks(nd, 128), 128>>>(cb.deferred.as<const unsigned int>(), nd,
                                                     cb.pieces.as<const CertPiece>(), cb.motions.as<const hd::ChunkMotion>(),
-                                                    cb.pair.as<const uint2>(), d_items.as<DeferredPiece>());
+                                                    cb.pair.as<const uint2>(),
+                                                    hand_over ? cb.move.as<const uint32_t>() : nullptr,
+                                                    d_items.as<DeferredPiece>());
     CADMATE_CUDA_CHECK_LAUNCH(gather_pieces_kernel);
     std::vector<DeferredPiece> items(nd);
     d_items.download(items.data(), sizeof(DeferredPiece) * nd);
-    std::vector<uint8_t> refused(nd, 0);
-    tbb::parallel_for(unsigned(0), nd, [&](unsigned k) {
-        const DeferredPiece& d = items[k];
-        refused[k] = !chunk_walk_holds(int(d.piece.direction), view(*parts[d.pair.x]), view(*parts[d.pair.y]), d.motion,
-                                       eps, d.piece.entry);
-    });
+    std::vector<uint8_t> refused(nd, 1);
+    if (hand_over) {
+        for (const DeferredPiece& d : items) hand_over->push_back(d.move);
+    } else {
+        tbb::parallel_for(unsigned(0), nd, [&](unsigned k) {
+            const DeferredPiece& d = items[k];
+            refused[k] = !chunk_walk_holds(int(d.piece.direction), view(*parts[d.pair.x]), view(*parts[d.pair.y]),
+                                           d.motion, eps, d.piece.entry);
+        });
+    }
     std::vector<unsigned int> failed_certs;
     for (unsigned k = 0; k < nd; ++k)
         if (refused[k]) failed_certs.push_back(items[k].piece.cert);
@@ -535,11 +557,13 @@ unsigned int run_certificates(unsigned int n, CertBuffers& cb, const hd::GeomVie
 
 // The tests the kernel deferred (nd entries in d_deferred), on the CPU's cores with the
 // host geometry, then recorded on the device as the kernel would have. Returns their count.
+// With `hand_over` their moves go on it instead, untested (the CPU sweeps them whole; their
+// items stay unresolved, with clearance 0, and the moves are dropped before the next round).
 unsigned int run_deferred(unsigned int nd, const FlatMoves& f, const SweepOptions& opt, bool chunks,
                           const DeviceBuffer& d_deferred, const DeviceBuffer& d_work, const DeviceBuffer& d_poses,
                           const DeviceBuffer& d_moves, const DeviceBuffer& d_item_base, RoundCounters* rc,
                           DeviceBuffer& d_status, DeviceBuffer& d_depth, DeviceBuffer& d_clearance,
-                          DeviceBuffer& d_first_hit, DeviceBuffer& d_certs) {
+                          DeviceBuffer& d_first_hit, DeviceBuffer& d_certs, std::vector<uint32_t>* hand_over) {
     DeviceBuffer d_items(sizeof(DeferredItem) * nd);
     gather_deferred_kernel<<<blocks(nd, 128), 128>>>(d_deferred.as<const unsigned int>(), nd, d_work.as<const uint2>(),
                                                       d_poses.as<const hd::PoseDesc>(), d_items.as<DeferredItem>());
@@ -548,6 +572,10 @@ unsigned int run_deferred(unsigned int nd, const FlatMoves& f, const SweepOption
     std::vector<DeferredItem> items(nd);
     d_deferred.download(idx.data(), sizeof(unsigned int) * nd);
     d_items.download(items.data(), sizeof(DeferredItem) * nd);
+    if (hand_over) {
+        for (const DeferredItem& d : items) hand_over->push_back(d.pose.move);
+        return nd;
+    }
     std::vector<DeferredResult> results(nd);
     tbb::parallel_for(unsigned(0), nd, [&](unsigned k) {
         const hd::PoseDesc& pd = items[k].pose;
@@ -579,11 +607,12 @@ namespace {
 // Throws unless the strides decrease to 1 and the split is in range (`shown`: the setting as given).
 void check_tuning(const GpuSweepTuning& t, const std::string& shown) {
     bool ok = !t.strides.empty() && t.strides.back() == 1 && t.cert_split >= 1 && t.cert_split <= kMaxCertSplit &&
-              (t.test_min_blocks == 1 || t.test_min_blocks == 8) && t.defer_ms <= 60000;
+              (t.test_min_blocks == 1 || t.test_min_blocks == 8) && t.defer_ms <= 60000 && t.cpu_share <= 2;
     for (size_t i = 1; i < t.strides.size() && ok; ++i) ok = t.strides[i] < t.strides[i - 1];
     if (!ok)
         throw std::invalid_argument("GPU sweep tuning '" + shown + "': strides must decrease to 1, the split must be 1.." +
-                                    std::to_string(kMaxCertSplit) + ", the blocks an SM holds 1 or 8 and the deferral at most 60000 ms");
+                                    std::to_string(kMaxCertSplit) +
+                                    ", the blocks an SM holds 1 or 8, the deferral at most 60000 ms and the CPU share 0, 1 or 2");
 }
 
 }  // namespace
@@ -611,7 +640,7 @@ GpuSweepTuning sweep_tuning() {
 }
 
 GpuSweepTuning parse_sweep_tuning(const std::string& text) {
-    // STRIDE,...,1/SPLIT[/BLOCKS[/DEFER_MS]]: digits only in every number.
+    // STRIDE,...,1/SPLIT[/BLOCKS[/DEFER_MS[/CPU_SHARE]]]: digits only in every number.
     const auto number = [](const std::string& x, size_t max_digits) {
         return !x.empty() && x.size() <= max_digits && x.find_first_not_of("0123456789") == std::string::npos;
     };
@@ -626,19 +655,22 @@ GpuSweepTuning parse_sweep_tuning(const std::string& text) {
         if (ok) t.strides.push_back(uint32_t(std::stoul(item)));
         p = q + 1;
     }
-    // The fields after the strides: SPLIT, then optional BLOCKS and DEFER_MS.
+    // The fields after the strides: SPLIT, then optional BLOCKS, DEFER_MS and CPU_SHARE.
     std::vector<std::string> rest;
     for (size_t p = slash; ok && p != std::string::npos;) {
         const size_t q = text.find('/', p + 1);
         rest.push_back(text.substr(p + 1, q == std::string::npos ? std::string::npos : q - p - 1));
         p = q;
     }
-    ok = ok && rest.size() <= 3 && number(rest[0], 3) && (rest.size() < 2 || number(rest[1], 2)) &&
-         (rest.size() < 3 || number(rest[2], 6));
-    if (!ok) throw std::invalid_argument("GPU sweep tuning '" + text + "': want STRIDE,...,1/SPLIT[/BLOCKS[/DEFER_MS]]");
+    ok = ok && rest.size() <= 4 && number(rest[0], 3) && (rest.size() < 2 || number(rest[1], 2)) &&
+         (rest.size() < 3 || number(rest[2], 6)) && (rest.size() < 4 || number(rest[3], 1));
+    if (!ok)
+        throw std::invalid_argument("GPU sweep tuning '" + text +
+                                    "': want STRIDE,...,1/SPLIT[/BLOCKS[/DEFER_MS[/CPU_SHARE]]]");
     t.cert_split = uint32_t(std::stoul(rest[0]));
     if (rest.size() > 1) t.test_min_blocks = uint32_t(std::stoul(rest[1]));
     if (rest.size() > 2) t.defer_ms = uint32_t(std::stoul(rest[2]));
+    if (rest.size() > 3) t.cpu_share = uint32_t(std::stoul(rest[3]));
     check_tuning(t, text);
     return t;
 }
@@ -647,7 +679,7 @@ std::string sweep_tuning_text(const GpuSweepTuning& t) {
     std::string out;
     for (uint32_t x : t.strides) out += (out.empty() ? "" : ",") + std::to_string(x);
     return out + "/" + std::to_string(t.cert_split) + "/" + std::to_string(t.test_min_blocks) + "/" +
-           std::to_string(t.defer_ms);
+           std::to_string(t.defer_ms) + "/" + std::to_string(t.cpu_share);
 }
 
 std::vector<hd::PoseDesc> integrate_poses_cuda(FlatMoves& f, double step) {
@@ -700,6 +732,8 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
             stats->upload_ms += b.upload_ms, stats->integrate_ms += b.integrate_ms, stats->sweep_ms += b.sweep_ms;
             stats->download_ms += b.download_ms, stats->moves += b.moves, stats->poses += b.poses;
             stats->items += b.items, stats->tested += b.tested, stats->cpu_moves += b.cpu_moves;
+            stats->handed_moves += b.handed_moves, stats->stolen_moves += b.stolen_moves;
+            stats->cpu_wait_ms += b.cpu_wait_ms;
             stats->geometry_bytes_uploaded += b.geometry_bytes_uploaded, stats->cache_hits += b.cache_hits;
             stats->cache_misses += b.cache_misses, stats->rounds += b.rounds;
             stats->patches += b.patches, stats->shallow_tests += b.shallow_tests;
@@ -709,6 +743,20 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
         return first;
     }
     const uint32_t M = uint32_t(f.moves.size());
+    const GpuSweepTuning tuning = sweep_tuning();
+
+    // CPU threads beside the GPU: the over-long moves at once, with cpu_share the moves handed
+    // over (and stolen). A claimed move's result is sweep_move's; the GPU drops it.
+    std::vector<size_t> ref_of_move(M);
+    bool over_long = false;
+    for (size_t r = 0; r < refs.size(); ++r) {
+        if (f.move_of_ref[r] >= 0) ref_of_move[size_t(f.move_of_ref[r])] = r;
+        over_long = over_long || f.move_of_ref[r] == -2;
+    }
+    std::unique_ptr<CpuMovePool> pool;
+    if (tuning.cpu_share > 0 || over_long) pool = std::make_unique<CpuMovePool>(refs, opt, tuning.cpu_share >= 2);
+    for (size_t r = 0; r < refs.size() && pool; ++r)
+        if (f.move_of_ref[r] == -2) pool->hand_over(r);
 
     // Geometry: from the cache, or uploaded now.
     DeviceCache<DeviceGeometry>& cache = geometry_cache();
@@ -749,12 +797,33 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
     CertBuffers cb;
     RoundCounters* rc = d_counters.as<RoundCounters>();
     const bool chunks = !opt.dense && opt.chunk_certificates;
-    const GpuSweepTuning tuning = sweep_tuning();
     const auto test = tuning.test_min_blocks == 8 ? test_kernel<8> : test_kernel<1>;
     const int test_blocks = persistent_blocks(test);
+    std::vector<uint32_t> handed;  // this round's moves for the CPU (with repeats)
+    // Hands `handed` to the pool; returns how many moves it newly took.
+    const auto hand_over = [&] {
+        uint64_t n = 0;
+        for (uint32_t m : handed) n += pool->hand_over(ref_of_move[m]);
+        handed.clear();
+        return n;
+    };
     for (uint32_t stride : tuning.strides) {
         if (P == 0) break;
         const auto round_t0 = std::chrono::steady_clock::now();
+        if (pool) {  // the moves the CPU claimed since the last round leave the GPU
+            std::vector<uint32_t> drop;
+            for (size_t r : pool->take_new_claims())
+                if (f.move_of_ref[r] >= 0) drop.push_back(uint32_t(f.move_of_ref[r]));
+            if (!drop.empty()) {
+                DeviceBuffer d_drop = DeviceBuffer::from(drop);
+                drop_moves_kernel<<<blocks(drop.size(), 128), 128>>>(d_drop.as<const uint32_t>(), unsigned(drop.size()),
+                                                                     d_first_hit.as<unsigned long long>());
+                CADMATE_CUDA_CHECK_LAUNCH(drop_moves_kernel);
+            }
+        }
+        // Deferred work hands its move to the CPU in every round but the last (whose moves are
+        // all but resolved: their few deferred tests are cheaper than whole sweeps).
+        const bool share = tuning.cpu_share > 0 && stride != tuning.strides.back();
         d_counters.fill_bytes(0, sizeof(RoundCounters));
         // Worst case every unresolved item of the stride's poses: at most I.
         const uint64_t cap = std::max<uint64_t>(I, 1);
@@ -788,7 +857,9 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
         rs.gpu_test_ms = ms_since(round_t0);
         if (host.deferred_count > 0)
             rs.deferred = run_deferred(host.deferred_count, f, opt, certify, d_deferred, d_work, d_poses, d_moves,
-                                       d_item_base, rc, d_status, d_depth, d_clearance, d_first_hit, d_certs);
+                                       d_item_base, rc, d_status, d_depth, d_clearance, d_first_hit, d_certs,
+                                       share ? &handed : nullptr);
+        if (!handed.empty()) rs.handed += hand_over();  // the CPU starts on them now
         cover_kernel<<<blocks(n, 128), 128>>>(d_work.as<const uint2>(), n, d_clearance.as<const double>(),
                                               d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
                                               d_item_base.as<const unsigned long long>(), d_status.as<uint8_t>());
@@ -805,9 +876,10 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
                 d_work.as<const uint2>(), d_certs.as<const unsigned int>(), nc, rc, stride,
                 d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(), d_others.as<const hd::OtherDesc>(),
                 d_actions.as<const double>(), cb.motions.as<hd::ChunkMotion>(), cb.pair.as<uint2>(),
-                cb.q1.as<uint32_t>(), cb.failed.as<unsigned int>());
+                cb.q1.as<uint32_t>(), cb.move.as<uint32_t>(), cb.failed.as<unsigned int>());
             CADMATE_CUDA_CHECK_LAUNCH(cert_motion_kernel);
-            rs.deferred_pieces = run_certificates(nc, cb, d_geoms.as<const hd::GeomView>(), f.geoms, opt.eps, tuning, rc);
+            rs.deferred_pieces = run_certificates(nc, cb, d_geoms.as<const hd::GeomView>(), f.geoms, opt.eps, tuning, rc,
+                                                  share ? &handed : nullptr);
             mark_kernel<<<blocks(nc, 128), 128>>>(d_work.as<const uint2>(), d_certs.as<const unsigned int>(), nc, rc,
                                                   d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
                                                   d_item_base.as<const unsigned long long>(), cb.q1.as<const uint32_t>(),
@@ -816,6 +888,8 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
             d_counters.download(&host, sizeof(host));
         }
         rs.cert_ms = ms_since(cert_t0);
+        if (!handed.empty()) rs.handed += hand_over();
+        st.handed_moves += rs.handed;
         rs.shallow = host.shallow_tests;
         rs.cert_tries = host.chunk_tries;
         rs.cert_proven = host.chunks_proven;
@@ -831,6 +905,12 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
         st.chunks_proven += host.chunks_proven;
     }
     CADMATE_CUDA_CHECK(cudaDeviceSynchronize());
+    if (pool) {
+        const auto wait_t0 = std::chrono::steady_clock::now();
+        pool->wait();
+        st.cpu_wait_ms = ms_since(wait_t0);
+        st.stolen_moves = pool->stolen_count();
+    }
     st.sweep_ms = ms_since(t0);
 
     t0 = std::chrono::steady_clock::now();
@@ -844,8 +924,8 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
     if (M) d_hits.download(hits.data(), sizeof(HitInfo) * M);
     for (size_t r = 0; r < refs.size(); ++r) {
         const int64_t m = f.move_of_ref[r];
-        if (m == -2) {  // too long for the pose list: the CPU sweeps it
-            out[r] = sweep_move(*refs[r].assembly, *refs[r].geometry, *refs[r].move, opt);
+        if (pool && pool->claimed(r)) {  // over-long for the pose list, handed over or stolen
+            out[r] = pool->result(r);
             ++st.cpu_moves;
             continue;
         }

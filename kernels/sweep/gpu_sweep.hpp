@@ -21,6 +21,8 @@ struct GpuRoundStats {
     uint32_t stride = 0;
     uint64_t items = 0, shallow = 0, deferred = 0, cert_tries = 0, cert_proven = 0, cert_pieces = 0,
              deferred_pieces = 0;
+    // Moves handed to the CPU this round (cpu_share >= 1: their tests or pieces were deferred).
+    uint64_t handed = 0;
     // test_ms: the round's tests in all (gpu_test_ms of it the kernel; the rest the deferred
     // tests on the CPU and the cover); test_item_*: on the GPU's threads.
     double test_ms = 0, gpu_test_ms = 0, cert_ms = 0, test_item_max_ms = 0, test_item_sum_ms = 0, piece_max_ms = 0,
@@ -29,7 +31,11 @@ struct GpuRoundStats {
 
 struct GpuSweepStats {
     double upload_ms = 0, integrate_ms = 0, sweep_ms = 0, download_ms = 0;
-    uint64_t moves = 0, poses = 0, items = 0, tested = 0, cpu_moves = 0;
+    // cpu_moves: moves whose result the CPU's sweep_move gave: the over-long ones, and with
+    // cpu_share those handed over (handed_moves) or stolen by idle CPU threads (stolen_moves).
+    uint64_t moves = 0, poses = 0, items = 0, tested = 0, cpu_moves = 0, handed_moves = 0, stolen_moves = 0;
+    // Time from the GPU's last round to the CPU threads' last move (part of sweep_ms).
+    double cpu_wait_ms = 0;
     uint64_t geometry_bytes_uploaded = 0, cache_hits = 0, cache_misses = 0;
     // tested = full pair tests + shallow_tests (items a chunk certificate covers).
     uint64_t patches = 0, shallow_tests = 0, chunk_tries = 0, chunks_proven = 0;
@@ -53,6 +59,14 @@ struct GpuSweepTuning {
     // so one slow contact test does not hold its round (a GPU thread runs this serial code far
     // slower than a CPU core does); 0: never. At most 60000.
     uint32_t defer_ms = 20;
+    // What the CPU's cores do beside the GPU (sweep/cpu_move_pool.hpp):
+    //   0: run the deferred tests and pieces, each round waiting for them;
+    //   1: hand the move of a deferred test or piece to a CPU thread, which sweeps it whole
+    //      with sweep_move while the GPU goes on without it (the last round still runs its
+    //      deferred tests: its moves are nearly resolved);
+    //   2: as 1, and idle CPU threads also take unclaimed moves, costliest first, until the
+    //      GPU's rounds end.
+    uint32_t cpu_share = 0;
 };
 // Throws std::invalid_argument on strides that do not decrease to 1 or a split out of range.
 void set_sweep_tuning(const GpuSweepTuning& tuning);
@@ -60,8 +74,9 @@ void set_sweep_tuning(const GpuSweepTuning& tuning);
 // starts with it set (for benchmarks; a malformed value throws at the first sweep), or the
 // last set_sweep_tuning's.
 GpuSweepTuning sweep_tuning();
-// "1024,256,64,16,4,1/16/1/20" (strides / split [/ blocks an SM holds [/ defer ms]]) <-> a
-// tuning (the text always has all four fields); parse throws std::invalid_argument.
+// "1024,256,64,16,4,1/16/1/20/0" (strides / split [/ blocks an SM holds [/ defer ms [/ cpu
+// share]]]) <-> a tuning (the text always has all five fields); parse throws
+// std::invalid_argument.
 GpuSweepTuning parse_sweep_tuning(const std::string& text);
 std::string sweep_tuning_text(const GpuSweepTuning& tuning);
 
@@ -70,7 +85,8 @@ void set_geometry_cache_bytes(size_t bytes);
 
 // One TurnCollision per ref, equal to sweep_move's (dense or skipping: they agree). Moves too
 // long for the GPU's pose list are swept on the CPU, and so are the pair tests and certificate
-// pieces that pass GpuSweepTuning::defer_ms (the host's TBB threads, the same hd code).
+// pieces that pass GpuSweepTuning::defer_ms (the host's TBB threads, the same hd code), or with
+// GpuSweepTuning::cpu_share their whole moves (sweep_move on CPU threads beside the GPU).
 // Throws std::runtime_error on CUDA errors.
 std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& refs, const SweepOptions& opt,
                                             GpuSweepStats* stats = nullptr);
