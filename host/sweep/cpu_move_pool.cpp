@@ -8,16 +8,14 @@
 namespace cadmate {
 
 CpuMovePool::CpuMovePool(const std::vector<SweepMoveRef>& refs, const SweepOptions& opt, bool steal, size_t threads)
-    : refs_(refs), opt_(opt), steal_(steal), claimed_(refs.size()), results_(refs.size()) {
+    : refs_(refs), opt_(opt), steal_(steal), claimed_(refs.size()), results_(refs.size()), cost_(refs.size()) {
     for (auto& c : claimed_) c.store(0, std::memory_order_relaxed);
+    for (size_t r = 0; r < refs.size(); ++r)
+        cost_[r] = sweep_cost_estimate(*refs[r].assembly, *refs[r].geometry, *refs[r].move, opt);
     if (steal_) {
-        // Greedy longest-first, as the CPU engine's own batch sweep orders its moves.
-        std::vector<double> cost(refs.size());
         for (size_t r = 0; r < refs.size(); ++r)
-            cost[r] = sweep_cost_estimate(*refs[r].assembly, *refs[r].geometry, *refs[r].move, opt);
-        for (size_t r = 0; r < refs.size(); ++r)
-            if (cost[r] > 0) order_.push_back(r);
-        std::stable_sort(order_.begin(), order_.end(), [&](size_t x, size_t y) { return cost[x] > cost[y]; });
+            if (cost_[r] > 0) order_.push_back(r);
+        std::stable_sort(order_.begin(), order_.end(), [&](size_t x, size_t y) { return cost_[x] > cost_[y]; });
     }
     if (threads == 0) {
         const size_t allowed = tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
@@ -40,6 +38,7 @@ bool CpuMovePool::hand_over(size_t ref) {
     {
         std::lock_guard<std::mutex> lock(mutex_);
         handed_.push_back(ref);
+        std::push_heap(handed_.begin(), handed_.end(), [&](size_t x, size_t y) { return cost_[x] < cost_[y]; });
         new_claims_.push_back(ref);
     }
     wake_.notify_one();
@@ -75,26 +74,33 @@ size_t CpuMovePool::claimed_count() const {
 }
 
 void CpuMovePool::run() {
+    const auto cheaper = [&](size_t x, size_t y) { return cost_[x] < cost_[y]; };
     for (;;) {
         size_t ref = SIZE_MAX;
         {
             std::unique_lock<std::mutex> lock(mutex_);
-            const auto can_steal = [&] { return steal_ && !gpu_done_ && next_steal_.load() < order_.size(); };
+            // Stealing's next candidate, past those claimed already (hand-overs).
+            const auto next_unclaimed = [&] {
+                size_t q = next_steal_.load();
+                while (q < order_.size() && claimed(order_[q])) q = ++next_steal_;
+                return q;
+            };
+            const auto can_steal = [&] { return steal_ && !gpu_done_ && next_unclaimed() < order_.size(); };
             wake_.wait(lock, [&] { return !handed_.empty() || gpu_done_ || can_steal(); });
-            if (!handed_.empty()) {
-                ref = handed_.front();
-                handed_.pop_front();
-            } else if (!can_steal()) {
+            const bool steal = can_steal();
+            if (!handed_.empty() && (!steal || cost_[handed_.front()] >= cost_[order_[next_steal_.load()]])) {
+                std::pop_heap(handed_.begin(), handed_.end(), cheaper);
+                ref = handed_.back();
+                handed_.pop_back();
+            } else if (steal) {  // the costliest unclaimed move (its claim may still lose a race)
+                const size_t q = next_steal_++;
+                if (q >= order_.size() || !claim(order_[q])) continue;
+                ref = order_[q];
+                ++stolen_;
+                new_claims_.push_back(ref);
+            } else {
                 return;  // the GPU is done and nothing handed over is left
             }
-        }
-        if (ref == SIZE_MAX) {  // steal the costliest unclaimed move
-            const size_t q = next_steal_.fetch_add(1);
-            if (q >= order_.size() || !claim(order_[q])) continue;
-            ref = order_[q];
-            ++stolen_;
-            std::lock_guard<std::mutex> lock(mutex_);
-            new_claims_.push_back(ref);
         }
         try {
             const SweepMoveRef& m = refs_[ref];

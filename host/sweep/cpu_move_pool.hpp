@@ -8,7 +8,10 @@
 //
 // A move (an index into the caller's refs) is claimed at most once, by the GPU handing it over
 // (`hand_over`: a test of it passed its deadline) or, with stealing on, by an idle CPU thread
-// taking the unclaimed move with the largest sweep_cost_estimate. A claimed move's result is
+// taking the unclaimed move with the largest sweep_cost_estimate. A free thread takes the
+// costliest waiting move, handed over or not yet claimed (longest first: most moves are handed
+// over in the GPU's first rounds, and one long move started last would set the batch's tail,
+// as in the CPU engine's own batch sweep). A claimed move's result is
 // sweep_move's, which equals the GPU's for it (the same dense verdicts), so which processor
 // sweeps a move changes the time, never the result. The GPU stops testing the moves in
 // `take_new_claims`. Threads are plain std::threads (they wait on a condition variable for
@@ -19,7 +22,6 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -37,7 +39,7 @@ public:
     CpuMovePool(const CpuMovePool&) = delete;
     CpuMovePool& operator=(const CpuMovePool&) = delete;
 
-    // Claims ref for the CPU (queued before any stealing); false when it was claimed already.
+    // Claims ref for the CPU; false when it was claimed already.
     bool hand_over(size_t ref);
     // The refs claimed since the last call (by hand_over or stealing), each once.
     std::vector<size_t> take_new_claims();
@@ -60,12 +62,13 @@ private:
     const bool steal_;
     std::vector<std::atomic<uint8_t>> claimed_;
     std::vector<TurnCollision> results_;
-    std::vector<size_t> order_;  // by descending cost estimate (stealing)
+    std::vector<double> cost_;   // sweep_cost_estimate per ref
+    std::vector<size_t> order_;  // refs of positive cost by descending cost (stealing)
     std::atomic<size_t> next_steal_{0}, stolen_{0};
 
     std::mutex mutex_;
     std::condition_variable wake_;
-    std::deque<size_t> handed_;     // hand_over's queue
+    std::vector<size_t> handed_;    // hand_over's claims not yet taken: a max-heap by cost
     std::vector<size_t> new_claims_;
     bool gpu_done_ = false;
     std::exception_ptr error_;
