@@ -60,26 +60,28 @@ void expect_same(const TurnCollision& cpu, const TurnCollision& gpu, size_t i) {
 }
 
 #if defined(CADMATE_HAVE_CUDA)
-// GPU schedules to compare with the CPU (results must not depend on them): the built-in one,
-// the rounds of the twenty-third session without split certificates or deferred tests, and
-// a fine split with long first strides in the kernels of 128 registers, deferring every test
-// that runs past 1 ms to the CPU, and the two CPU shares: the moves of tests past 1 ms handed
-// to CPU threads whole, and idle CPU threads stealing moves.
+// GPU schedules to compare with the CPU (results must not depend on them): the built-in one
+// (CPU threads stealing moves and taking those of tests past 60 ms), the rounds of the
+// twenty-third session without split certificates, deferred tests or CPU share, a fine split
+// with long first strides in the kernels of 128 registers deferring every test that runs past
+// 1 ms to the CPU test by test, the twenty-sixth session's built-in one (tests past 20 ms
+// deferred one by one), and the moves of tests past 1 ms handed to CPU threads whole.
 std::vector<gpu::GpuSweepTuning> tunings() {
-    gpu::GpuSweepTuning plain, fine;
+    gpu::GpuSweepTuning plain, fine, deferring, handing;
     plain.strides = {64, 16, 4, 1};
     plain.cert_split = 1;
     plain.defer_ms = 0;  // every test on the GPU
+    plain.cpu_share = 0;
     fine.strides = {4096, 512, 32, 2, 1};
     fine.cert_split = 64;
     fine.test_min_blocks = 8;
     fine.defer_ms = 1;  // many tests given up and run again on the CPU
-    // Whole moves to the CPU's sweep_move: those of tests past 1 ms (many), and stolen ones.
-    gpu::GpuSweepTuning handing, stealing;
-    handing.defer_ms = 1;
+    fine.cpu_share = 0;
+    deferring.defer_ms = 20;
+    deferring.cpu_share = 0;
+    handing.defer_ms = 1;  // many moves handed over
     handing.cpu_share = 1;
-    stealing.cpu_share = 2;
-    return {gpu::GpuSweepTuning{}, plain, fine, handing, stealing};
+    return {gpu::GpuSweepTuning{}, plain, fine, deferring, handing};
 }
 
 // Sets a tuning for one scope and puts the previous one back.
@@ -386,11 +388,13 @@ TEST(GpuSweepTuning, TextRoundTripsAndBadSettingsAreRefused) {
     EXPECT_EQ(t.strides, (std::vector<uint32_t>{1024, 256, 64, 16, 4, 1}));
     EXPECT_EQ(t.cert_split, 16u);
     EXPECT_EQ(t.test_min_blocks, 1u);
-    EXPECT_EQ(t.defer_ms, 20u);  // the defaults for the fields left out
-    EXPECT_EQ(t.cpu_share, gpu::GpuSweepTuning{}.cpu_share);
-    const std::string share = "/" + std::to_string(gpu::GpuSweepTuning{}.cpu_share);
-    EXPECT_EQ(gpu::sweep_tuning_text(t), "1024,256,64,16,4,1/16/1/20" + share);
-    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("1/1")), "1/1/1/20" + share);
+    const gpu::GpuSweepTuning built_in;
+    EXPECT_EQ(t.defer_ms, built_in.defer_ms);  // the defaults for the fields left out
+    EXPECT_EQ(t.cpu_share, built_in.cpu_share);
+    const std::string tail = "/" + std::to_string(built_in.defer_ms) + "/" + std::to_string(built_in.cpu_share);
+    EXPECT_EQ(gpu::sweep_tuning_text(t), "1024,256,64,16,4,1/16/1" + tail);
+    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("1/1")), "1/1/1" + tail);
+    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("8,1/2/8/20/0")), "8,1/2/8/20/0");
     const gpu::GpuSweepTuning all = gpu::parse_sweep_tuning("64,1/4/8/0/2");
     EXPECT_EQ(all.test_min_blocks, 8u);
     EXPECT_EQ(all.defer_ms, 0u);

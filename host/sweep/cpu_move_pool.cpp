@@ -18,8 +18,10 @@ CpuMovePool::CpuMovePool(const std::vector<SweepMoveRef>& refs, const SweepOptio
         std::stable_sort(order_.begin(), order_.end(), [&](size_t x, size_t y) { return cost_[x] > cost_[y]; });
     }
     if (threads == 0) {
+        // All of them: the caller's thread only launches kernels and waits (measured on the
+        // device machine: 15 threads of 16 left the batch ~7% slower than the CPU engine).
         const size_t allowed = tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
-        threads = std::max<size_t>(1, allowed > 1 ? allowed - 1 : 1);
+        threads = std::max<size_t>(1, allowed);
     }
     threads_.reserve(threads);
     for (size_t t = 0; t < threads; ++t) threads_.emplace_back([this] { run(); });
@@ -104,7 +106,10 @@ void CpuMovePool::run() {
         }
         try {
             const SweepMoveRef& m = refs_[ref];
-            results_[ref] = sweep_move(*m.assembly, *m.geometry, *m.move, opt_);
+            SweepStats stats;
+            results_[ref] = sweep_move(*m.assembly, *m.geometry, *m.move, opt_, &stats);
+            std::lock_guard<std::mutex> lock(mutex_);
+            work_.add(stats);
         } catch (...) {
             std::lock_guard<std::mutex> lock(mutex_);
             if (!error_) error_ = std::current_exception();

@@ -15,8 +15,8 @@
 // sweep_move's, which equals the GPU's for it (the same dense verdicts), so which processor
 // sweeps a move changes the time, never the result. The GPU stops testing the moves in
 // `take_new_claims`. Threads are plain std::threads (they wait on a condition variable for
-// hand-overs, which TBB tasks must not do), one fewer than TBB's allowed parallelism: the
-// caller's thread drives the GPU.
+// hand-overs, which TBB tasks must not do), as many as TBB's allowed parallelism (the
+// caller's thread, driving the GPU, mostly waits).
 #pragma once
 
 #include <atomic>
@@ -33,7 +33,7 @@ namespace cadmate {
 class CpuMovePool {
 public:
     // steal: idle threads claim unclaimed moves by descending cost estimate until `gpu_done`.
-    // threads: 0 = TBB's allowed parallelism minus one (at least 1).
+    // threads: 0 = TBB's allowed parallelism.
     CpuMovePool(const std::vector<SweepMoveRef>& refs, const SweepOptions& opt, bool steal, size_t threads = 0);
     ~CpuMovePool();  // finishes the claimed moves
     CpuMovePool(const CpuMovePool&) = delete;
@@ -52,6 +52,8 @@ public:
     const TurnCollision& result(size_t ref) const { return results_[ref]; }
     size_t claimed_count() const;
     size_t stolen_count() const { return stolen_.load(); }
+    // After wait(): the claimed moves' sweep work (SweepStats summed).
+    const SweepStats& work() const { return work_; }
 
 private:
     bool claim(size_t ref);  // true: this caller claimed it
@@ -72,6 +74,7 @@ private:
     std::vector<size_t> new_claims_;
     bool gpu_done_ = false;
     std::exception_ptr error_;
+    SweepStats work_;
     std::vector<std::thread> threads_;
 };
 

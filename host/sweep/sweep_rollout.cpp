@@ -168,11 +168,12 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
         spdlog::info("gpu sweep rounds ({}): {}", gpu::sweep_tuning_text(gpu::sweep_tuning()), rounds);
         if (totals) {
             totals->poses += stats.poses;
-            totals->checked += stats.tested;  // (pose, part) items tested
-            totals->pair_tests += stats.tested - stats.shallow_tests;
-            totals->chunk_tries += stats.chunk_tries;
-            totals->chunks_proven += stats.chunks_proven;
-            totals->shallow_tests += stats.shallow_tests;
+            // Tested: (pose, part) items on the GPU, poses in the moves the CPU swept (SweepStats).
+            totals->checked += stats.tested + stats.cpu_work.checked;
+            totals->pair_tests += stats.tested - stats.shallow_tests + stats.cpu_work.pair_tests;
+            totals->chunk_tries += stats.chunk_tries + stats.cpu_work.chunk_tries;
+            totals->chunks_proven += stats.chunks_proven + stats.cpu_work.chunks_proven;
+            totals->shallow_tests += stats.shallow_tests + stats.cpu_work.shallow_tests;
             totals->sweeps += b.refs.size();
             totals->reused += b.refs.size() - b.distinct.refs.size();
             totals->upload_ns += uint64_t(stats.upload_ms * 1e6);

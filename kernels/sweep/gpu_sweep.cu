@@ -734,6 +734,7 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
             stats->items += b.items, stats->tested += b.tested, stats->cpu_moves += b.cpu_moves;
             stats->handed_moves += b.handed_moves, stats->stolen_moves += b.stolen_moves;
             stats->cpu_wait_ms += b.cpu_wait_ms;
+            stats->cpu_work.add(b.cpu_work);
             stats->geometry_bytes_uploaded += b.geometry_bytes_uploaded, stats->cache_hits += b.cache_hits;
             stats->cache_misses += b.cache_misses, stats->rounds += b.rounds;
             stats->patches += b.patches, stats->shallow_tests += b.shallow_tests;
@@ -910,6 +911,7 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
         pool->wait();
         st.cpu_wait_ms = ms_since(wait_t0);
         st.stolen_moves = pool->stolen_count();
+        st.cpu_work = pool->work();
     }
     st.sweep_ms = ms_since(t0);
 

@@ -36,6 +36,8 @@ struct GpuSweepStats {
     uint64_t moves = 0, poses = 0, items = 0, tested = 0, cpu_moves = 0, handed_moves = 0, stolen_moves = 0;
     // Time from the GPU's last round to the CPU threads' last move (part of sweep_ms).
     double cpu_wait_ms = 0;
+    // The CPU-swept moves' work (their poses are in `poses` too; tested etc. are the GPU's).
+    SweepStats cpu_work;
     uint64_t geometry_bytes_uploaded = 0, cache_hits = 0, cache_misses = 0;
     // tested = full pair tests + shallow_tests (items a chunk certificate covers).
     uint64_t patches = 0, shallow_tests = 0, chunk_tries = 0, chunks_proven = 0;
@@ -58,7 +60,7 @@ struct GpuSweepTuning {
     // the GPU gives up and runs again on the CPU's cores (the same hd code: the same verdict),
     // so one slow contact test does not hold its round (a GPU thread runs this serial code far
     // slower than a CPU core does); 0: never. At most 60000.
-    uint32_t defer_ms = 20;
+    uint32_t defer_ms = 60;
     // What the CPU's cores do beside the GPU (sweep/cpu_move_pool.hpp):
     //   0: run the deferred tests and pieces, each round waiting for them;
     //   1: hand the move of a deferred test or piece to a CPU thread, which sweeps it whole
@@ -66,7 +68,8 @@ struct GpuSweepTuning {
     //      deferred tests: its moves are nearly resolved);
     //   2: as 1, and idle CPU threads also take unclaimed moves, costliest first, until the
     //      GPU's rounds end.
-    uint32_t cpu_share = 0;
+    // Built in: 2 with defer_ms 60 (bench/RESULTS.md 2026-12-25, twenty-seventh session).
+    uint32_t cpu_share = 2;
 };
 // Throws std::invalid_argument on strides that do not decrease to 1 or a split out of range.
 void set_sweep_tuning(const GpuSweepTuning& tuning);
@@ -74,7 +77,7 @@ void set_sweep_tuning(const GpuSweepTuning& tuning);
 // starts with it set (for benchmarks; a malformed value throws at the first sweep), or the
 // last set_sweep_tuning's.
 GpuSweepTuning sweep_tuning();
-// "1024,256,64,16,4,1/16/1/20/0" (strides / split [/ blocks an SM holds [/ defer ms [/ cpu
+// "1024,256,64,16,4,1/16/1/60/2" (strides / split [/ blocks an SM holds [/ defer ms [/ cpu
 // share]]]) <-> a tuning (the text always has all five fields); parse throws
 // std::invalid_argument.
 GpuSweepTuning parse_sweep_tuning(const std::string& text);
