@@ -1,6 +1,9 @@
 // A batch of random rollouts' moves over small synthetic assemblies, for the sweep tests that
-// compare a batch sweep (the GPU's, the CPU move pool's) with sweep_move move by move.
+// compare a batch sweep (the GPU's, the CPU move pool's) with sweep_move move by move, and the
+// comparison itself.
 #pragma once
+
+#include <gtest/gtest.h>
 
 #include <memory>
 #include <vector>
@@ -47,6 +50,17 @@ inline std::vector<Assembly> small_synthetic(uint64_t seed, int count) {
     so.max_parts = 6;
     so.segments = 8;
     return synth_dataset(so);
+}
+
+// Same flag and, when colliding, the same contact: action, s, part and depth bit for bit (the
+// pair test is one source for every engine). i names the move in the message.
+inline void expect_same(const TurnCollision& want, const TurnCollision& got, size_t i) {
+    ASSERT_EQ(want.collided, got.collided) << "move " << i;
+    if (!want.collided) return;
+    EXPECT_EQ(want.contact->action, got.contact->action) << "move " << i;
+    EXPECT_EQ(want.contact->s, got.contact->s) << "move " << i;
+    EXPECT_EQ(want.contact->with, got.contact->with) << "move " << i;
+    EXPECT_EQ(want.contact->depth, got.contact->depth) << "move " << i;
 }
 
 }  // namespace cadmate::test

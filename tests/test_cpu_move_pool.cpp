@@ -18,14 +18,7 @@ using namespace cadmate;
 
 namespace {
 
-void expect_same(const TurnCollision& want, const TurnCollision& got, size_t ref) {
-    ASSERT_EQ(want.collided, got.collided) << "ref " << ref;
-    if (!want.collided) return;
-    EXPECT_EQ(want.contact->action, got.contact->action) << "ref " << ref;
-    EXPECT_EQ(want.contact->s, got.contact->s) << "ref " << ref;
-    EXPECT_EQ(want.contact->with, got.contact->with) << "ref " << ref;
-    EXPECT_EQ(want.contact->depth, got.contact->depth) << "ref " << ref;
-}
+using test::expect_same;
 
 TurnCollision reference(const SweepMoveRef& r, const SweepOptions& opt) {
     return sweep_move(*r.assembly, *r.geometry, *r.move, opt);

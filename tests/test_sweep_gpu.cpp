@@ -38,6 +38,7 @@ using namespace cadmate;
 namespace {
 
 using test::Batch;
+using test::expect_same;
 using test::make_batch;
 using test::small_synthetic;
 
@@ -50,14 +51,6 @@ using test::small_synthetic;
 #define SKIP_WITHOUT_GPU() GTEST_SKIP() << "built without CUDA: GPU sweep not run"
 #endif
 
-void expect_same(const TurnCollision& cpu, const TurnCollision& gpu, size_t i) {
-    ASSERT_EQ(cpu.collided, gpu.collided) << "move " << i;
-    if (!cpu.collided) return;
-    EXPECT_EQ(cpu.contact->action, gpu.contact->action) << "move " << i;
-    EXPECT_EQ(cpu.contact->s, gpu.contact->s) << "move " << i;
-    EXPECT_EQ(cpu.contact->with, gpu.contact->with) << "move " << i;
-    EXPECT_EQ(cpu.contact->depth, gpu.contact->depth) << "move " << i;  // bit-identical
-}
 
 #if defined(CADMATE_HAVE_CUDA)
 // GPU schedules to compare with the CPU (results must not depend on them): the built-in one
