@@ -57,10 +57,28 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
             if (!(dot(vert(Y, t, k) - p0, n) <= kPlaneGap)) return false;
         return true;
     };
-    const auto behind = [&](uint32_t t, uint32_t e) {
-        V3 n, p0;
-        plane(e, &n, &p0);
-        return behind_plane(t, n, p0);
+    // The planes of S, kept j: the first kCached also as (n, p0), computed once by `plane` (the
+    // same bits as computing them again: the hiding checks below are most of the bound's time,
+    // each kept plane against each listed triangle). A GPU thread's arrays are its local
+    // memory, already large: none cached there.
+#if defined(__CUDA_ARCH__)
+    constexpr uint32_t kCached = 1;
+#else
+    constexpr uint32_t kCached = 64;
+#endif
+    V3 cached_n[kCached], cached_p[kCached];
+    uint32_t kept = 0, last = 0;
+    const auto keep = [&](uint32_t e, V3 n, V3 p0) {  // (n, p0): plane(e)
+        if (kept < kCached) cached_n[kept] = n, cached_p[kept] = p0;
+        planes[kept++] = e;
+    };
+    const auto kept_plane = [&](uint32_t j, V3* n, V3* p0) {
+        if (j < kCached) {
+            *n = cached_n[j];
+            *p0 = cached_p[j];
+        } else {
+            plane(planes[j], n, p0);
+        }
     };
     // How far behind t's own plane the patch reaches, in classes: 0 in front, 1 within half
     // the reach, 2 within the reach, 3 beyond.
@@ -70,12 +88,14 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
         for (int k = 0; k < npts; ++k) b = dmax(b, -dot(pts[k] - p0, n));
         return b <= 0 ? 0 : b <= 0.5 * reach ? 1 : b <= reach ? 2 : 3;
     };
-    uint32_t kept = 0, last = 0;
     const auto hidden = [&](uint32_t t) {
-        for (uint32_t j = 0; j < kept; ++j) {
+        const V3 a = vert(Y, t, 0), b = vert(Y, t, 1), c = vert(Y, t, 2);  // (behind_plane's tests)
+        for (uint32_t j = 0, fj = last; j < kept; ++j, fj = fj + 1 == kept ? 0 : fj + 1) {
             // Neighbouring triangles tend to hide behind the same plane: the last one first.
-            const uint32_t fj = (last + j) % kept;
-            if (behind(t, planes[fj])) {
+            V3 n, p0;
+            kept_plane(fj, &n, &p0);
+            if (!is_zero(n) && dot(a - p0, n) <= kPlaneGap && dot(b - p0, n) <= kPlaneGap &&
+                dot(c - p0, n) <= kPlaneGap) {
                 last = fj;
                 return true;
             }
@@ -97,9 +117,11 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
                 in_s[i] = kHidden;
                 continue;
             }
-            if (!behind(t, 4 * t + kOwn)) return kNoDepthBound;
+            V3 n, p0;
+            plane(4 * t + kOwn, &n, &p0);
+            if (!behind_plane(t, n, p0)) return kNoDepthBound;
             in_s[i] = kInS;
-            planes[kept++] = 4 * t + kOwn;
+            keep(4 * t + kOwn, n, p0);
         }
     if (kept == 0) return kNoDepthBound;
     // The points c_k for the planes so far (the bound fails early, before the triangles far
@@ -114,7 +136,7 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
             V3 worst_n{0, 0, 0};
             for (uint32_t j = 0; j < kept; ++j) {
                 V3 n, p0;
-                plane(planes[j], &n, &p0);
+                kept_plane(j, &n, &p0);
                 const double h = dot(x - p0, n);
                 if (h < worst) {
                     worst = h;
@@ -141,7 +163,7 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
             bool keeps_c = true;
             for (int m = 0; m < npts && keeps_c; ++m) keeps_c = dot(c[m] - p0, n) > 2 * kPlaneGap;
             if (!keeps_c) continue;
-            planes[kept++] = 4 * t + k;
+            keep(4 * t + k, n, p0);
             added = true;
         }
         if (!added) return kNoDepthBound;
