@@ -3,7 +3,6 @@
 #include <oneapi/tbb/global_control.h>
 
 #include <algorithm>
-#include <numeric>
 
 namespace cadmate {
 
@@ -18,8 +17,8 @@ CpuMovePool::CpuMovePool(const std::vector<SweepMoveRef>& refs, const SweepOptio
         std::stable_sort(order_.begin(), order_.end(), [&](size_t x, size_t y) { return cost_[x] > cost_[y]; });
     }
     if (threads == 0) {
-        // All of them: the caller's thread only launches kernels and waits (measured on the
-        // device machine: 15 threads of 16 left the batch ~7% slower than the CPU engine).
+        // All of them: the caller's thread only launches kernels and waits, and after the GPU's
+        // rounds (seconds, on issue 5's batches) the rest of the batch is CPU work alone.
         const size_t allowed = tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
         threads = std::max<size_t>(1, allowed);
     }
