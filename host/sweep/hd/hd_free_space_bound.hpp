@@ -51,16 +51,17 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
         const V3 m = Y.edge_normal[3 * t + k] - *n;  // edge_normal: the sum of both faces' normals
         *n = norm(m) > 0.5 ? normalized(m) : V3{0, 0, 0};
     };
+    // Whether the triangle (a, b, c) lies behind the plane (n, p0) (a zero n hides nothing).
+    const auto behind_vertices = [&](V3 a, V3 b, V3 c, V3 n, V3 p0) {
+        return !is_zero(n) && dot(a - p0, n) <= kPlaneGap && dot(b - p0, n) <= kPlaneGap && dot(c - p0, n) <= kPlaneGap;
+    };
     const auto behind_plane = [&](uint32_t t, V3 n, V3 p0) {
-        if (is_zero(n)) return false;
-        for (int k = 0; k < 3; ++k)
-            if (!(dot(vert(Y, t, k) - p0, n) <= kPlaneGap)) return false;
-        return true;
+        return behind_vertices(vert(Y, t, 0), vert(Y, t, 1), vert(Y, t, 2), n, p0);
     };
     // The planes of S, kept j: the first kCached also as (n, p0), computed once by `plane` (the
     // same bits as computing them again: the hiding checks below are most of the bound's time,
     // each kept plane against each listed triangle). A GPU thread's arrays are its local
-    // memory, already large: none cached there.
+    // memory, already large: one there (an array cannot be empty).
 #if defined(__CUDA_ARCH__)
     constexpr uint32_t kCached = 1;
 #else
@@ -89,13 +90,12 @@ CADMATE_HD double free_space_depth_bound(const GeomView& Y, const uint32_t* near
         return b <= 0 ? 0 : b <= 0.5 * reach ? 1 : b <= reach ? 2 : 3;
     };
     const auto hidden = [&](uint32_t t) {
-        const V3 a = vert(Y, t, 0), b = vert(Y, t, 1), c = vert(Y, t, 2);  // (behind_plane's tests)
+        const V3 a = vert(Y, t, 0), b = vert(Y, t, 1), c = vert(Y, t, 2);  // loaded once, not per plane
         for (uint32_t j = 0, fj = last; j < kept; ++j, fj = fj + 1 == kept ? 0 : fj + 1) {
             // Neighbouring triangles tend to hide behind the same plane: the last one first.
             V3 n, p0;
             kept_plane(fj, &n, &p0);
-            if (!is_zero(n) && dot(a - p0, n) <= kPlaneGap && dot(b - p0, n) <= kPlaneGap &&
-                dot(c - p0, n) <= kPlaneGap) {
+            if (behind_vertices(a, b, c, n, p0)) {
                 last = fj;
                 return true;
             }
