@@ -9,7 +9,8 @@
 #   model (issue 8: bench_lm_kernels, bench_qwen3_gpu + transformers' generate; LM_SHAPE/LM_PROMPT/LM_NEW/LM_PROMPTS/
 #   LM_SAMPLES, LM_TIMEOUT/HF_TIMEOUT), vision (issue 11: bench_vision_gpu, VIS_TIMEOUT), benchgpu (issue 6: `cadmate bench` GPU and 16-core rows),
 #   throughput (issue 5: 4096-rollout reward bench on the GPU, reuse on/off, and the CPU; TP_*),
-#   tuning (issue 5: GPU sweep schedules side by side on the throughput workload; TUNE_*),
+#   tuning (issue 5: GPU sweep schedules side by side on the throughput workload, then the CPU engine,
+#   and with TUNE_BASELINE=FILE an earlier commit's cadmate on the CPU too; TUNE_*),
 #   gemm (issue 8: a decode step's bf16 GEMMs alone, ours and cuBLASLt's fastest; GEMM_TARGET),
 #   rollout4b (issue 11: vision-mode `cadmate rollout` at Qwen3-VL-4B's shape, random weights;
 #   needs BUNDLE=.device-render, which also holds cadmate_tests and the model benches, so one call
@@ -200,6 +201,16 @@ stage_tuning() {
   rm -f "$OUT/tune.json" "$OUT/tune.err"
   say "--- cadmate bench $base --device cpu (all cores)"
   timeout "${TUNE_CPU_TIMEOUT:-120}" "$BIN/cadmate" --log-level warn bench $base --device cpu 2>> "$LOG" | tail -1 >> "$J" || STATUS=1
+  # TUNE_BASELINE=FILE (a `cadmate` of an earlier commit, xz-compressed or not, carried under
+  # .device/): the same CPU run with it, for a ratio measured in one call.
+  if [ -n "${TUNE_BASELINE:-}" ]; then
+    local old="$BIN/cadmate-baseline"
+    case "$TUNE_BASELINE" in *.xz) xz -dc "$TUNE_BASELINE" > "$old" ;; *) cp "$TUNE_BASELINE" "$old" ;; esac
+    chmod +x "$old"
+    say "--- cadmate bench $base --device cpu (all cores), baseline $TUNE_BASELINE"
+    timeout "${TUNE_CPU_TIMEOUT:-120}" "$old" --log-level warn bench $base --device cpu 2>> "$LOG" | tail -1 |
+      python3 -c "import json,sys; b=json.loads(sys.stdin.read() or '{}'); b['baseline']=sys.argv[1]; print(json.dumps(b))" "$TUNE_BASELINE" >> "$J" || STATUS=1
+  fi
   cut -c1-600 "$J" | tee -a "$LOG"
 }
 

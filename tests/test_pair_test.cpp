@@ -417,12 +417,14 @@ double pressed_peg_depth(double r, int n, double rz, double ox, double oy) {
 // the wall's planes). Verdicts, both argument orders, against pressed_peg_depth: clear at or
 // below eps - delta, colliding at or above eps + delta (beyond a 1e-4 margin for the float
 // vertices and the sampling), the depth found never above P; both verdicts must occur.
-TEST(PairTest, PegPressedIntoItsHoleWallAgreesWithClosedForm) {
+// The trials of the test below for a peg of height h: pressed_peg_depth holds while the
+// peg's side runs through the whole plate (0.4 thick), heights within +-0.15 keep it so.
+static void expect_pressed_peg_verdicts(const char* name, double h, uint64_t seed) {
     constexpr int kSegments = 64;
-    const Shape pin = shape("peg(r 0.3, h 0.8, 64 inscribed)", cylinder(kPegR, 0.8, kSegments, Polygon::Inscribed));
+    const Shape pin = shape(name, cylinder(kPegR, h, kSegments, Polygon::Inscribed));
     const Shape holed = shape("plate(2 x 2 x 0.4, hole r 0.3, 64 circumscribed)", plate_with_hole(2, 0.4, kPegR, kSegments));
     constexpr double kSlack = 1e-4;
-    Rng rng(20261225);
+    Rng rng(seed);
     int must_collide = 0, must_clear = 0;
     for (int trial = 0; trial < 60; ++trial) {
         const double o = rng.uniform(0.3 * kEps, 2 * kEps), angle = rng.uniform(-M_PI, M_PI);
@@ -439,6 +441,17 @@ TEST(PairTest, PegPressedIntoItsHoleWallAgreesWithClosedForm) {
     }
     EXPECT_GE(must_collide, 15);
     EXPECT_GE(must_clear, 10);
+}
+
+TEST(PairTest, PegPressedIntoItsHoleWallAgreesWithClosedForm) { expect_pressed_peg_verdicts("peg(r 0.3, h 0.8, 64 inscribed)", 0.8, 20261225); }
+
+// The same with a peg ten times the plate's thickness, as the throughput batch's pins (5.2
+// long through a 1.16 plate): its side triangles are slivers of radius ~1.5 = 150 eps, above
+// hd::kCertifyRadius, so the test splits them without trying the contact certificates until
+// the pieces are small enough, then certifies those; the verdicts must not change.
+TEST(PairTest, LongPegPressedIntoItsHoleWallAgreesWithClosedForm) {
+    ASSERT_GT(1.5, hd::kCertifyRadius * kEps);
+    expect_pressed_peg_verdicts("peg(r 0.3, h 3, 64 inscribed)", 3.0, 20261226);
 }
 
 // Two boxes welded along a common edge (its four faces, two each way, make it non-manifold):

@@ -70,6 +70,14 @@ constexpr double kClearanceSteps = 4.0;
 constexpr uint32_t kMaxTouching = 16;
 // Triangles of Y near a patch that the free-space certificate looks at.
 constexpr uint32_t kNearCap = 256;
+// Patches of a larger radius (in units of eps) are split without trying the contact
+// certificates (outside, free space, flat region, convex free space). A patch that reaches
+// Y's surface and is this large almost never passes them, and each failed try lists the
+// triangles of Y in its ball (hundreds, for a long sliver of a pin's side through a plate
+// with many small wall facets): on issue 5's throughput batch such tries were half of a
+// pressed pose's time (synth-1-000013's slide 5.9 -> 2.8 s). The cheap verdicts (far from Y,
+// separation, depth at the centre) are still asked at every size.
+constexpr double kCertifyRadius = 64.0;
 // Depth of the sub-triangle stack (a split pushes one sibling per level; level <= 41).
 constexpr int kPatchStack = 48;
 
@@ -330,38 +338,7 @@ private:
         } else if (!Y_.integer_winding && refine_separation(d, rho)) {
             return -1;
         }
-        if (outside_certificate(a, b, c, g, rho, g_inside, w_g)) {
-            contact = true;
-            return 0;
-        }
-        const V3 pts[3] = {a, b, c};
-        if (free_space(pts, 3, g, rho)) {  // also fills near_ for the region below
-            contact = true;
-            return 0;
-        }
-        // Upper bounds on the depth of every point of the patch: the ball bound, and the
-        // distance to the single flat region of Y nearest g (convex, so its max is at a
-        // vertex). On a Y of integer winding number the inside region ends at the surface, so
-        // a patch whose centre is outside reaches no deeper than rho: an inside point p of the
-        // ball is cut off from g by the surface at some q on the segment g p, and
-        // |p - q| <= rho. Elsewhere the same holds where the gradient bound keeps every point
-        // of the ball that the segment from g reaches without crossing the surface outside
-        // (worth its cost only where the bound decides).
-        const double clear_below = tol_.eps + tol_.delta;
-        const bool centre_bound =
-            !g_inside && (Y_.integer_winding || (d + rho >= clear_below && rho < clear_below && g_ball_outside()));
-        double ub = (centre_bound ? 0.0 : d) + rho;
-        if (ub >= tol_.eps + tol_.delta) {
-            planar_region(Y_, hit.tri, near_, near_count_, region_);
-            if (region_.valid)
-                ub = dmin(ub, dmax3(distance_to_region(region_, a), distance_to_region(region_, b),
-                                    distance_to_region(region_, c)));
-        }
-        // A patch pressed into Y's curved wall (a shaft offset into its bore): no single flat
-        // region is near all of it, but the free space in front of the wall is convex.
-        if (ub >= tol_.eps + tol_.delta && Y_.integer_winding)
-            ub = dmin(ub, free_space_depth_bound(pts, 3));
-        if (ub < tol_.eps + tol_.delta) {
+        if (rho <= kCertifyRadius * tol_.eps && certified_clear(a, b, c, g, rho, d, hit.tri, g_inside, w_g, g_ball_outside)) {
             contact = true;
             return 0;
         }
@@ -384,6 +361,41 @@ private:
             return 0;
         }
         return -1;
+    }
+
+    // The contact certificates of triangle(): true when the patch (a, b, c) (centre g on X's
+    // surface, radius rho, d from Y's surface, nearest triangle `tri`) is proven no deeper
+    // than eps + delta anywhere. g_ball_outside: whether the gradient bound keeps the ball off
+    // the 0.5 level set (open Y; computed on first use). Any one proof clears the patch and
+    // they change nothing but scratch, so the verdict is the same in any order: cheapest and
+    // likeliest first (the ball bound needs no lists; on a pressed wall the convex free-space
+    // bound is what succeeds, after the depth-0 certificates and the flat region failed).
+    template <class BallOutside>
+    CADMATE_HD bool certified_clear(V3 a, V3 b, V3 c, V3 g, double rho, double d, uint32_t tri, bool g_inside, Winding w_g,
+                                    const BallOutside& g_ball_outside) {
+        const double clear_below = tol_.eps + tol_.delta;
+        // The ball bound. On a Y of integer winding number the inside region ends at the
+        // surface, so a patch whose centre is outside reaches no deeper than rho: an inside
+        // point p of the ball is cut off from g by the surface at some q on the segment g p,
+        // and |p - q| <= rho. Elsewhere the same holds where the gradient bound keeps every
+        // point of the ball that the segment from g reaches without crossing the surface
+        // outside (worth its cost only where the bound decides). Else d + rho.
+        const bool centre_bound =
+            !g_inside && (Y_.integer_winding || (d + rho >= clear_below && rho < clear_below && g_ball_outside()));
+        if ((centre_bound ? 0.0 : d) + rho < clear_below) return true;
+        const V3 pts[3] = {a, b, c};
+        list_near(g, rho);
+        // A patch pressed into Y's curved wall (a shaft offset into its bore): no single flat
+        // region is near all of it, but the free space in front of the wall is convex.
+        if (Y_.integer_winding && free_space_depth_bound(pts, 3) < clear_below) return true;
+        if (outside_certificate(a, b, c, g, rho, g_inside, w_g)) return true;
+        if (near_complete_ && free_space_certificate(pts, 3, g)) return true;
+        // The distance to the single flat region of Y nearest g (convex, so its max over the
+        // patch is at a vertex; any part of Y's surface bounds the depth, so a list cut short
+        // by its cap still serves).
+        planar_region(Y_, tri, near_, near_count_, region_);
+        return region_.valid && dmax3(distance_to_region(region_, a), distance_to_region(region_, b),
+                                      distance_to_region(region_, c)) < clear_below;
     }
 
     // Records s, the separation from Y's surface of a ball (c, rho) proven outside Y (w: the
@@ -497,11 +509,16 @@ private:
     // outside Y (winding number) proves the whole patch outside: depth 0 everywhere on it.
     // Fills near_ with S (a prefix of it when S overflows kNearCap: then no certificate).
     CADMATE_HD bool free_space(const V3* pts, int npts, V3 g, double rho) {
+        list_near(g, rho);
+        return near_complete_ && free_space_certificate(pts, npts, g);
+    }
+
+    // near_ = the triangles of Y within rho + eps + delta of g (a prefix when more than
+    // kNearCap: then near_complete_ is false and the certificates that need all are not used).
+    CADMATE_HD void list_near(V3 g, double rho) {
         near_centre_ = g;
         near_radius_ = rho + tol_.eps + tol_.delta;
         near_complete_ = triangles_within(Y_, g, near_radius_, near_, kNearCap, &near_count_);
-        if (!near_complete_) return false;
-        return free_space_certificate(pts, npts, g);
     }
 
     // hd::free_space_depth_bound over the triangles free_space listed (nothing when the list
