@@ -443,9 +443,11 @@ static void expect_pressed_peg_verdicts(const char* name, double h, uint64_t see
     EXPECT_GE(must_clear, 10);
 }
 
-TEST(PairTest, PegPressedIntoItsHoleWallAgreesWithClosedForm) { expect_pressed_peg_verdicts("peg(r 0.3, h 0.8, 64 inscribed)", 0.8, 20261225); }
+TEST(PairTest, PegPressedIntoItsHoleWallAgreesWithClosedForm) {
+    expect_pressed_peg_verdicts("peg(r 0.3, h 0.8, 64 inscribed)", 0.8, 20261225);
+}
 
-// The same with a peg ten times the plate's thickness, as the throughput batch's pins (5.2
+// The same with a peg 7.5 times the plate's thickness, like the throughput batch's pins (5.2
 // long through a 1.16 plate): its side triangles are slivers of radius ~1.5 = 150 eps, above
 // hd::kCertifyRadius, so the test splits them without trying the contact certificates until
 // the pieces are small enough, then certifies those; the verdicts must not change.

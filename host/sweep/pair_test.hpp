@@ -14,7 +14,8 @@
 // upper bound is below eps + delta
 // (clear); otherwise it is split (BVH children, then longest-edge bisection of triangles),
 // which terminates once rho < delta. Patches above hd::kCertifyRadius * eps are split without
-// trying the dearer upper bounds (docs/collisions.md). D is probed at the deep interior points of each part.
+// trying the dearer upper bounds (docs/collisions.md). D is probed at the deep interior points
+// of each part.
 // The code is in sweep/hd/hd_pair_test.hpp, compiled for the CPU here and for the GPU by
 // kernels/sweep/, so both engines reach bit-identical verdicts on identical transforms.
 #pragma once

@@ -521,7 +521,7 @@ private:
         near_complete_ = triangles_within(Y_, g, near_radius_, near_, kNearCap, &near_count_);
     }
 
-    // hd::free_space_depth_bound over the triangles free_space listed (nothing when the list
+    // hd::free_space_depth_bound over the triangles list_near listed (nothing when the list
     // overflowed), with this test's scratch.
     CADMATE_HD double free_space_depth_bound(const V3* pts, int npts) {
         if (!near_complete_) return kNoDepthBound;
