@@ -197,11 +197,25 @@ private:
         return closest_point(Y_, x);
     }
 
+    // Once a patch is in contact the test's outcome is only whether some surface point of X is
+    // deeper than eps, and which one is found first (the clearance is 0 whatever the
+    // separation). A patch in the box [lo, hi] that lies outside Y's bounding box is outside Y
+    // (integer winding: 0 off the box) and can never be that point: it is clear, as the full
+    // test would find (its centre's side, or its pieces', every one outside), without the
+    // closest-point query that finds it far (on a long part's faces, most of its pieces).
+    CADMATE_HD bool outside_y_box(V3 lo, V3 hi) const {
+        constexpr double kGap = 1e-9;  // rounding of the mapped points, << eps
+        return contact && Y_.integer_winding &&
+               (lo.x > Y_.box_hi.x + kGap || lo.y > Y_.box_hi.y + kGap || lo.z > Y_.box_hi.z + kGap ||
+                hi.x < Y_.box_lo.x - kGap || hi.y < Y_.box_lo.y - kGap || hi.z < Y_.box_lo.z - kGap);
+    }
+
     // Ball test for a BVH node (its centre is not necessarily on X's surface).
     // Returns +1 collide, -1 decided clear, 0 descend. *tri: in, a triangle of Y likely near c
     // (the parent's closest, or UINT32_MAX); out, the closest one found (for the children).
     CADMATE_HD int node(V3 c, double rho, uint32_t* tri) {
         ++patches;
+        if (outside_y_box(c - v3(rho, rho, rho), c + v3(rho, rho, rho))) return -1;
         // A ball of radius >= eps + delta that holds a point of Y's surface is split whatever
         // the exact distance d <= rho (no bound below can decide it: d + rho >= eps + delta,
         // d > rho fails), so one point-triangle distance to the hint replaces the closest-
@@ -276,6 +290,7 @@ private:
     // Returns +1 collide, 0 clear, -1 split.
     CADMATE_HD int triangle(V3 a, V3 b, V3 c, int level) {
         ++patches;
+        if (outside_y_box(vmin(a, vmin(b, c)), vmax(a, vmax(b, c)))) return 0;
         const V3 g = (a + b + c) / 3.0;
         const double rho = sqrt(dmax3(norm2(a - g), norm2(b - g), norm2(c - g)));
         const double reach = rho + tol_.eps + tol_.delta;
