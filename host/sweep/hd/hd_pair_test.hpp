@@ -749,6 +749,11 @@ CADMATE_HD PairResult test_pair(const GeomView& A, const Rigid& TA, const GeomVi
     double sep = 1e300;
     for (int direction = 0; direction < 2; ++direction) {
         SurfaceInside s = direction == 0 ? SurfaceInside(A, B, R_ab, t_ab, tol) : SurfaceInside(B, A, R_ba, t_ba, tol);
+        // A contact already found (a deep point held, or the first direction's) makes the
+        // clearance 0 whatever this direction finds: it need not refine separations (its
+        // verdict can differ from a fresh start's only where max(P, D) is within delta of eps,
+        // where SPEC 5 allows either).
+        s.contact = contact;
         const bool hit = s.run();
         res.patches += s.patches;
         if (s.aborted()) {
