@@ -114,12 +114,6 @@ CADMATE_HD SweptTri swept(const GeomView& g, uint32_t t, const ChunkMotion& m) {
     return s;
 }
 
-CADMATE_HD bool boxes_apart(V3 alo, V3 ahi, V3 blo, V3 bhi, double grow) {
-    for (int k = 0; k < 3; ++k)
-        if (alo[k] > bhi[k] + grow || blo[k] > ahi[k] + grow) return true;
-    return false;
-}
-
 // `axis` separates triangle p from hull(q) grown by r, with tau to spare.
 CADMATE_HD bool apart_on(V3 axis, const V3 p[3], const V3 q[6], double r) {
     const double len2 = norm2(axis);

@@ -205,9 +205,7 @@ private:
     // closest-point query that finds it far (on a long part's faces, most of its pieces).
     CADMATE_HD bool outside_y_box(V3 lo, V3 hi) const {
         constexpr double kGap = 1e-9;  // rounding of the mapped points, << eps
-        return contact && Y_.integer_winding &&
-               (lo.x > Y_.box_hi.x + kGap || lo.y > Y_.box_hi.y + kGap || lo.z > Y_.box_hi.z + kGap ||
-                hi.x < Y_.box_lo.x - kGap || hi.y < Y_.box_lo.y - kGap || hi.z < Y_.box_lo.z - kGap);
+        return contact && Y_.integer_winding && boxes_apart(lo, hi, Y_.box_lo, Y_.box_hi, kGap);
     }
 
     // Ball test for a BVH node (its centre is not necessarily on X's surface).

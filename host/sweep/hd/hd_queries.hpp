@@ -30,6 +30,13 @@ CADMATE_HD double box_distance_sq(const BvhNode& n, V3 x) {
     return d2;
 }
 
+// The boxes [alo, ahi] and [blo, bhi] are more than `grow` apart along some axis.
+CADMATE_HD bool boxes_apart(V3 alo, V3 ahi, V3 blo, V3 bhi, double grow) {
+    for (int k = 0; k < 3; ++k)
+        if (alo[k] > bhi[k] + grow || blo[k] > ahi[k] + grow) return true;
+    return false;
+}
+
 // Depth-first walk shared by the unordered queries. enter(index, node) says whether to open
 // a node; visit(triangle) returns false to stop the walk. Returns false when a visit stopped it.
 template <class Enter, class Visit>
