@@ -78,8 +78,21 @@ constexpr uint32_t kNearCap = 256;
 // pressed pose's time (synth-1-000013's slide 5.9 -> 2.8 s). The cheap verdicts (far from Y,
 // separation, depth at the centre) are still asked at every size.
 constexpr double kCertifyRadius = 64.0;
+// A verdict of node() (beside +1 collide, -1 clear, 0 descend) and triangle() (+1 collide,
+// 0 clear, -1 split): cleared by its bound, but opened all the same to refine the separation,
+// its pieces walked separation-only (PairEntry).
+constexpr int kSplitForSeparation = -2;
 // Depth of the sub-triangle stack (a split pushes one sibling per level; level <= 41).
 constexpr int kPatchStack = 48;
+
+// A pending entry of a walk over X's BVH: the node, the triangle of Y closest to its parent's
+// centre (a hint for the queries of its children) and whether the walk visits it only to
+// refine the separation: an ancestor was already cleared by a bound (depth below
+// eps + delta), so a depth found below it is recorded as contact, never as a collision. That
+// keeps the verdict independent of whether the separation is wanted.
+struct PairEntry {
+    uint32_t node = 0, hint = UINT32_MAX, sep_only = 0;
+};
 
 // One direction of P: the depth of X's surface inside Y, X's points mapped into Y's frame
 // by (R, t). Accumulates the separation of patches proven outside Y.
@@ -89,68 +102,72 @@ public:
         : X_(X), Y_(Y), R_(R), t_(t), tol_(tol), deadline_{tol.deadline_ns} {}
 
     // true: some surface point of X is deeper than eps inside Y (depth in `depth`).
-    CADMATE_HD bool run() {
+    CADMATE_HD bool run() { return run_from(PairEntry{}); }
+
+    // The walk from one entry (the whole walk from the root entry; a piece of it from an entry
+    // of expand()).
+    CADMATE_HD bool run_from(PairEntry from) {
         if (X_.num_tri == 0 || Y_.num_tri == 0) return false;
-        // Each entry carries a hint: the triangle of Y closest to the parent node's centre.
-        uint32_t stack[kBvhStack], hints[kBvhStack];
+        PairEntry stack[kBvhStack];
         int sp = 0;
-        stack[sp] = 0;
-        hints[sp++] = UINT32_MAX;
+        stack[sp++] = from;
         while (sp > 0) {
             if (deadline_.check()) return false;
-            --sp;
-            const BvhNode& n = X_.nodes[stack[sp]];
-            const uint32_t hint = hints[sp];
+            const PairEntry e = stack[--sp];
+            const BvhNode& n = X_.nodes[e.node];
             if (n.leaf()) {
-                // Whole leaf first: if all its vertices lie in certified free space, so does
-                // their convex hull, which holds every triangle of the leaf.
-                V3 pts[24];
-                int np = 0;
-                V3 centre{0, 0, 0};
-                for (uint32_t i = n.first; i < n.first + n.count && np + 3 <= 24; ++i)
-                    for (int k = 0; k < 3; ++k) centre += (pts[np++] = map(vert(X_, X_.prims[i], k)));
-                if (Y_.integer_winding && !separation_wanted() && n.count > 1 && np == int(3 * n.count) &&
-                    leaf_outside(n, pts, hint)) {
-                    ++patches;
-                    contact = true;
-                    continue;
-                }
-                // (A Y of integer winding number has the cheaper disjointness certificates.)
-                if (!Y_.integer_winding && n.count > 1 && np == int(3 * n.count)) {
-                    centre = centre / double(np);
-                    double rho = 0;
-                    for (int k = 0; k < np; ++k) rho = dmax(rho, norm(pts[k] - centre));
-                    ++patches;
-                    // Only for leaves in contact: a leaf clear of Y goes to its triangles, which
-                    // then record a separation for the clearance.
-                    const bool touching = closest_point(Y_, centre, tol_.eps).dist <= tol_.eps;
-                    if (touching && free_space(pts, np, centre, rho)) {
-                        contact = true;
-                        continue;
-                    }
-                }
-                for (uint32_t i = n.first; i < n.first + n.count; ++i) {
-                    const uint32_t tr = X_.prims[i];
-                    if (patch(map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)))) return true;
-                    if (aborted()) return false;
-                }
+                if (leaf(n, e)) return true;
+                if (aborted()) return false;
                 continue;
             }
-            for (uint32_t c = n.first; c < n.first + 2; ++c) {
-                const BvhNode& ch = X_.nodes[c];
-                const V3 lo{ch.lo[0], ch.lo[1], ch.lo[2]}, hi{ch.hi[0], ch.hi[1], ch.hi[2]};
-                const V3 centre = map(0.5 * (lo + hi));
-                const double rho = 0.5 * norm(hi - lo);
-                uint32_t nearest_tri = hint;
-                const int verdict = node(centre, rho, &nearest_tri);
-                if (verdict > 0) return true;
-                if (verdict == 0 && sp < kBvhStack) {
-                    stack[sp] = c;
-                    hints[sp++] = nearest_tri;
-                }
-            }
+            PairEntry kept[2];
+            int nk = 0;
+            if (children(n, e, kept, &nk)) return true;
+            for (int k = 0; k < nk && sp < kBvhStack; ++k) stack[sp++] = kept[k];
         }
         return false;
+    }
+
+    // Splits the walk into pieces for threads that run apart (the GPU's): out[0..*count) are
+    // entries in the order the walk pops them, each the root of a subtree the walk visits
+    // whole before the next, found by opening the first entry that is an inner node walked
+    // for depth (not separation alone) until `want` such entries are pending (or none can be
+    // opened, or `cap` would be passed). The walk's verdict is then: the first piece (in
+    // order) whose run_from finds a depth above the collision threshold, else the
+    // expansion's own hit (returned true, `depth` set: an opened node found one, and every
+    // entry the walk would pop after it is dropped), else clear. The pair test's verdicts
+    // and depths do not depend on the walk's state (docs/collisions.md "Split walks"), so
+    // each piece may start from a fresh object: the result is run()'s, bit for bit; the
+    // clearance (contact, separation) is the union of the pieces' and the expansion's.
+    CADMATE_HD bool expand(uint32_t want, PairEntry* out, uint32_t cap, uint32_t* count) {
+        *count = 0;
+        if (X_.num_tri == 0 || Y_.num_tri == 0 || cap == 0) return false;
+        out[(*count)++] = PairEntry{};
+        for (;;) {
+            uint32_t walked = 0, open = UINT32_MAX;
+            for (uint32_t i = 0; i < *count; ++i) {
+                if (out[i].sep_only) continue;
+                ++walked;
+                if (open == UINT32_MAX && !X_.nodes[out[i].node].leaf()) open = i;
+            }
+            if (walked >= want || open == UINT32_MAX || *count + 1 > cap) return false;
+            const PairEntry e = out[open];
+            PairEntry kept[2];
+            int nk = 0;
+            if (children(X_.nodes[e.node], e, kept, &nk)) {
+                *count = open;  // the walk pops the entries after it only later
+                return true;
+            }
+            // The walk pushes kept[0], kept[1] and pops them in reverse. The entries after the
+            // opened one move by nk - 1 (left: front first; right: back first).
+            const uint32_t tail = *count - open - 1;
+            if (nk == 0)
+                for (uint32_t k = 0; k < tail; ++k) out[open + k] = out[open + 1 + k];
+            else if (nk == 2)
+                for (uint32_t k = tail; k-- > 0;) out[open + 2 + k] = out[open + 1 + k];
+            for (int k = 0; k < nk; ++k) out[open + k] = kept[nk - 1 - k];
+            *count = *count - 1 + uint32_t(nk);
+        }
     }
 
     double depth = 0;
@@ -165,9 +182,72 @@ private:
     struct SubTriangle {
         V3 a, b, c;
         int level;
+        bool sep_only;
     };
 
     CADMATE_HD V3 map(V3 p) const { return R_ * p + t_; }
+
+    // A leaf popped: the whole leaf's free-space certificates, else its triangles. true: a
+    // collision (never below a separation-only entry).
+    CADMATE_HD bool leaf(const BvhNode& n, const PairEntry& e) {
+        // Whole leaf first: if all its vertices lie in certified free space, so does
+        // their convex hull, which holds every triangle of the leaf.
+        V3 pts[24];
+        int np = 0;
+        V3 centre{0, 0, 0};
+        for (uint32_t i = n.first; i < n.first + n.count && np + 3 <= 24; ++i)
+            for (int k = 0; k < 3; ++k) centre += (pts[np++] = map(vert(X_, X_.prims[i], k)));
+        if (Y_.integer_winding && !separation_wanted() && n.count > 1 && np == int(3 * n.count) &&
+            leaf_outside(n, pts, e.hint)) {
+            ++patches;
+            contact = true;
+            return false;
+        }
+        // (A Y of integer winding number has the cheaper disjointness certificates.)
+        if (!Y_.integer_winding && n.count > 1 && np == int(3 * n.count)) {
+            centre = centre / double(np);
+            double rho = 0;
+            for (int k = 0; k < np; ++k) rho = dmax(rho, norm(pts[k] - centre));
+            ++patches;
+            // Only for leaves in contact: a leaf clear of Y goes to its triangles, which
+            // then record a separation for the clearance.
+            const bool touching = closest_point(Y_, centre, tol_.eps).dist <= tol_.eps;
+            if (touching && free_space(pts, np, centre, rho)) {
+                contact = true;
+                return false;
+            }
+        }
+        for (uint32_t i = n.first; i < n.first + n.count; ++i) {
+            const uint32_t tr = X_.prims[i];
+            if (patch(map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)), e.sep_only != 0)) return true;
+            if (aborted()) return false;
+        }
+        return false;
+    }
+
+    // An inner node popped: its children's ball tests, in order. true: a collision (never
+    // below a separation-only entry); else kept[0..*nk) are the children to walk, in the
+    // order the walk pushes them.
+    CADMATE_HD bool children(const BvhNode& n, const PairEntry& e, PairEntry kept[2], int* nk) {
+        *nk = 0;
+        for (uint32_t c = n.first; c < n.first + 2; ++c) {
+            const BvhNode& ch = X_.nodes[c];
+            const V3 lo{ch.lo[0], ch.lo[1], ch.lo[2]}, hi{ch.hi[0], ch.hi[1], ch.hi[2]};
+            const V3 centre = map(0.5 * (lo + hi));
+            const double rho = 0.5 * norm(hi - lo);
+            uint32_t nearest_tri = e.hint;
+            const int verdict = node(centre, rho, &nearest_tri);
+            if (verdict > 0) {
+                if (!e.sep_only) return true;
+                contact = true;  // below a bound's clearance: contact
+                continue;
+            }
+            if (verdict == 0 || verdict == kSplitForSeparation)
+                kept[(*nk)++] = PairEntry{c, nearest_tri, (e.sep_only || verdict == kSplitForSeparation) ? 1u : 0u};
+        }
+        return false;
+    }
+
 
     // A node (or, on a Y whose winding number is not an integer, a patch) far from Y's surface (d > eps) whose
     // ball still reaches it is split rather than cleared by a bound only when that can raise the
@@ -186,14 +266,13 @@ private:
     // Separation worth proving: enough clearance for a few steps.
     CADMATE_HD double separation_goal() const { return kClearanceSteps * tol_.step - (tol_.eps - tol_.delta); }
 
-    // Closest point of Y's surface to x. Uncapped while the separation is wanted; after that,
-    // capped at the patch's reach first, and uncapped only when nothing is that near (the far
-    // verdict needs the true distance and inside-ness).
+    // Closest point of Y's surface to x: capped at the patch's reach first, and uncapped only
+    // when nothing is that near (the far verdict needs the true distance and inside-ness).
+    // The same two queries whatever the walk's state, so that the answer (ties between
+    // equidistant triangles included) is a function of x and reach alone.
     CADMATE_HD Hit closest(V3 x, double reach) const {
-        if (!separation_wanted()) {
-            const Hit near = closest_point(Y_, x, reach);
-            if (near.tri != UINT32_MAX) return near;
-        }
+        const Hit near = closest_point(Y_, x, reach);
+        if (near.tri != UINT32_MAX) return near;
         return closest_point(Y_, x);
     }
 
@@ -209,7 +288,8 @@ private:
     }
 
     // Ball test for a BVH node (its centre is not necessarily on X's surface).
-    // Returns +1 collide, -1 decided clear, 0 descend. *tri: in, a triangle of Y likely near c
+    // Returns +1 collide, -1 decided clear, 0 descend, kSplitForSeparation: clear by its bound
+    // but descended (separation-only) to refine the separation. *tri: in, a triangle of Y likely near c
     // (the parent's closest, or UINT32_MAX); out, the closest one found (for the children).
     CADMATE_HD int node(V3 c, double rho, uint32_t* tri) {
         ++patches;
@@ -241,8 +321,9 @@ private:
                 return +1;
             }
         }
-        if (refine_separation(d, rho)) return 0;
-        if (d + rho < tol_.eps + tol_.delta) {
+        const bool bound_clear = d + rho < tol_.eps + tol_.delta;
+        if (refine_separation(d, rho)) return bound_clear ? kSplitForSeparation : 0;
+        if (bound_clear) {
             contact = true;
             return -1;
         }
@@ -251,16 +332,22 @@ private:
 
     // A triangle of X (in Y's frame) and its longest-edge bisections, depth first in the
     // order a recursion would take (first half, then second half).
-    CADMATE_HD bool patch(V3 a, V3 b, V3 c) {
+    // sep_only: below a separation-only entry (a depth found is contact, not a collision).
+    CADMATE_HD bool patch(V3 a, V3 b, V3 c, bool sep_only) {
         SubTriangle stack[kPatchStack];
         int sp = 0;
-        stack[sp++] = SubTriangle{a, b, c, 0};
+        stack[sp++] = SubTriangle{a, b, c, 0, sep_only};
         while (sp > 0) {
             if (deadline_.check()) return false;
             const SubTriangle s = stack[--sp];
             const int verdict = triangle(s.a, s.b, s.c, s.level);
-            if (verdict > 0) return true;
+            if (verdict > 0) {
+                if (!s.sep_only) return true;
+                contact = true;
+                continue;
+            }
             if (verdict == 0) continue;
+            const bool child_sep_only = s.sep_only || verdict == kSplitForSeparation;
             if (sp + 2 > kPatchStack) {  // cannot happen: levels stop at 41
                 contact = true;
                 continue;
@@ -269,16 +356,16 @@ private:
             const int l = s.level + 1;
             if (ab >= bc && ab >= ca) {
                 const V3 m = 0.5 * (s.a + s.b);
-                stack[sp++] = SubTriangle{m, s.b, s.c, l};
-                stack[sp++] = SubTriangle{s.a, m, s.c, l};
+                stack[sp++] = SubTriangle{m, s.b, s.c, l, child_sep_only};
+                stack[sp++] = SubTriangle{s.a, m, s.c, l, child_sep_only};
             } else if (bc >= ca) {
                 const V3 m = 0.5 * (s.b + s.c);
-                stack[sp++] = SubTriangle{m, s.c, s.a, l};
-                stack[sp++] = SubTriangle{s.b, m, s.a, l};
+                stack[sp++] = SubTriangle{m, s.c, s.a, l, child_sep_only};
+                stack[sp++] = SubTriangle{s.b, m, s.a, l, child_sep_only};
             } else {
                 const V3 m = 0.5 * (s.c + s.a);
-                stack[sp++] = SubTriangle{m, s.a, s.b, l};
-                stack[sp++] = SubTriangle{s.c, m, s.b, l};
+                stack[sp++] = SubTriangle{m, s.a, s.b, l, child_sep_only};
+                stack[sp++] = SubTriangle{s.c, m, s.b, l, child_sep_only};
             }
         }
         return false;
@@ -338,6 +425,7 @@ private:
         int verdict = 0;
         if (decided_by_g_side(&verdict)) return verdict;
         nearest = dmin(nearest, d);
+        bool refine = false;
         if (!g_inside && separation_wanted() && (Y_.integer_winding || g_ball_outside())) {
             // Exact distance to Y's surface (capped at the goal): a positive one proves the
             // patch disjoint from the surface, hence outside like g (on a Y whose winding
@@ -348,10 +436,14 @@ private:
                 record_separation(g, rho, sep, w_g);
                 return 0;
             }
-        } else if (!Y_.integer_winding && refine_separation(d, rho)) {
-            return -1;
+        } else {
+            // Open Y: a patch off the surface whose separation is worth refining is split for
+            // it, but only where the tests below clear it (then its pieces go separation-only),
+            // so that its verdict does not depend on whether the separation is wanted.
+            refine = !Y_.integer_winding && refine_separation(d, rho);
         }
         if (rho <= kCertifyRadius * tol_.eps && certified_clear(a, b, c, g, rho, d, hit.tri, g_inside, w_g, g_ball_outside)) {
+            if (refine) return kSplitForSeparation;
             contact = true;
             return 0;
         }
@@ -772,6 +864,115 @@ CADMATE_HD PairResult test_pair(const GeomView& A, const Rigid& TA, const GeomVi
     // least `sep`; moving by less than sep + eps - delta keeps max(P, D) < eps - delta.
     if (!contact) res.clearance = dmax(0.0, sep) + margin;
     return res;
+}
+
+// test_pair split into pieces that run apart (the GPU runs each on its own thread): the
+// prelude, then each direction's walk expanded (SurfaceInside::expand) into up to `want`
+// pieces. combine_pair_pieces of every piece's run_pair_piece is test_pair's collision flag and
+// depth bit for bit (the walk's verdicts do not depend on its state, so the pieces may start
+// fresh); its clearance is sound but may differ from test_pair's (another order refines the
+// separation elsewhere), which changes only the poses a sweep skips, never a verdict.
+constexpr uint32_t kPairPieceCap = 64;  // entries per direction
+
+struct PairSplit {
+    PairFrames f;
+    bool decided = false;  // by the prelude: `res` is test_pair's result
+    bool contained = false;
+    PairResult res;         // decided: the result; else the expansions' patches
+    uint32_t count[2] = {0, 0};  // pieces of each direction: out[0..count[0]), out[cap..cap + count[1])
+    bool hit[2] = {false, false};  // an expansion's own hit, after all its pieces
+    double hit_depth[2] = {0, 0};
+    bool contact = false;     // some patch the expansions decided was cleared by a bound
+    double separation = 1e300;
+};
+
+struct PieceResult {
+    bool collide = false, contact = false, aborted = false;
+    double depth = 0, separation = 1e300;
+    uint64_t patches = 0;
+};
+
+// out: 2 * cap entries (direction 0's first, direction 1's from out + cap); want <= cap - 1.
+CADMATE_HD void split_pair_test(const GeomView& A, const Rigid& TA, const GeomView& B, const Rigid& TB,
+                                const PairTolerance& tol, uint32_t want, uint32_t cap, PairEntry* out, PairSplit* sp) {
+    *sp = PairSplit{};
+    bool contained = false;
+    sp->decided = pair_prelude(A, TA, B, TB, tol, &sp->f, &contained, sp->res);
+    sp->contained = contained;
+    if (sp->decided) return;
+    for (int direction = 0; direction < 2; ++direction) {
+        SurfaceInside s = direction == 0 ? SurfaceInside(A, B, sp->f.R_ab, sp->f.t_ab, tol)
+                                         : SurfaceInside(B, A, sp->f.R_ba, sp->f.t_ba, tol);
+        s.contact = contained;
+        sp->hit[direction] = s.expand(want, out + direction * cap, cap, &sp->count[direction]);
+        sp->hit_depth[direction] = s.depth;
+        sp->contact = sp->contact || s.contact;
+        sp->separation = dmin(sp->separation, s.separation);
+        sp->res.patches += s.patches;
+    }
+}
+
+// One piece of direction `direction` (0: A's surface in B, 1: B's in A), from a fresh walk.
+CADMATE_HD PieceResult run_pair_piece(const GeomView& A, const GeomView& B, const PairSplit& sp,
+                                      const PairTolerance& tol, int direction, PairEntry e) {
+    SurfaceInside s = direction == 0 ? SurfaceInside(A, B, sp.f.R_ab, sp.f.t_ab, tol)
+                                     : SurfaceInside(B, A, sp.f.R_ba, sp.f.t_ba, tol);
+    s.contact = sp.contained;
+    PieceResult r;
+    r.collide = s.run_from(e);
+    r.aborted = s.aborted();
+    r.depth = s.depth;
+    r.contact = s.contact;
+    r.separation = s.separation;
+    r.patches = s.patches;
+    return r;
+}
+
+// The pair test's result from its split and every piece's result (pieces[k] for out[k], the
+// same layout: direction 1's from pieces + cap). No piece may be aborted.
+CADMATE_HD PairResult combine_pair_pieces(const PairSplit& sp, const PieceResult* pieces, uint32_t cap,
+                                          const PairTolerance& tol) {
+    if (sp.decided) return sp.res;
+    PairResult res;
+    res.patches = sp.res.patches;
+    bool contact = sp.contained || sp.contact;
+    double sep = sp.separation;
+    for (int direction = 0; direction < 2; ++direction) {
+        const PieceResult* p = pieces + direction * cap;
+        for (uint32_t k = 0; k < sp.count[direction]; ++k) {
+            res.patches += p[k].patches;
+            if (p[k].collide) {
+                res.collide = true;
+                res.depth = p[k].depth;
+                return res;
+            }
+            contact = contact || p[k].contact;
+            sep = dmin(sep, p[k].separation);
+        }
+        if (sp.hit[direction]) {
+            res.collide = true;
+            res.depth = sp.hit_depth[direction];
+            return res;
+        }
+    }
+    if (!contact) res.clearance = dmax(0.0, sep) + (tol.eps - tol.delta);
+    return res;
+}
+
+// The split test run whole on one thread (the GPU's CPU twin, and the tests' reference that
+// the split changes no verdict). want: pieces per direction, 1..kPairPieceCap - 1.
+CADMATE_HD PairResult test_pair_split(const GeomView& A, const Rigid& TA, const GeomView& B, const Rigid& TB,
+                                      const PairTolerance& tol, uint32_t want) {
+    PairEntry out[2 * kPairPieceCap];
+    PairSplit sp;
+    split_pair_test(A, TA, B, TB, tol, want, kPairPieceCap, out, &sp);
+    if (sp.decided) return sp.res;
+    PieceResult pieces[2 * kPairPieceCap];
+    for (int direction = 0; direction < 2; ++direction)
+        for (uint32_t k = 0; k < sp.count[direction]; ++k)
+            pieces[direction * kPairPieceCap + k] =
+                run_pair_piece(A, B, sp, tol, direction, out[direction * kPairPieceCap + k]);
+    return combine_pair_pieces(sp, pieces, kPairPieceCap, tol);
 }
 
 }  // namespace cadmate::hd
