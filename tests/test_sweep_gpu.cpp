@@ -55,25 +55,30 @@ using test::small_synthetic;
 #if defined(CADMATE_HAVE_CUDA)
 // GPU schedules to compare with the CPU (results must not depend on them): the built-in one
 // (CPU threads stealing moves and taking those of tests past 60 ms), the rounds of the
-// twenty-third session without split certificates, deferred tests or CPU share, a fine split
-// with long first strides in the kernels of 128 registers deferring every test that runs past
-// 1 ms to the CPU test by test, the twenty-sixth session's built-in one (tests past 20 ms
-// deferred one by one), and the moves of tests past 1 ms handed to CPU threads whole.
+// twenty-third session without split certificates, deferred tests or CPU share (its full
+// tests split into 16 pieces a direction), a fine split with long first strides in the
+// kernels of 128 registers deferring every test (in 63 pieces) that runs past 1 ms to the CPU
+// piece by piece, the twenty-sixth session's built-in one (whole tests past 20 ms deferred one
+// by one), and the moves of tests (in 3 pieces) past 1 ms handed to CPU threads whole.
 std::vector<gpu::GpuSweepTuning> tunings() {
     gpu::GpuSweepTuning plain, fine, deferring, handing;
     plain.strides = {64, 16, 4, 1};
     plain.cert_split = 1;
     plain.defer_ms = 0;  // every test on the GPU
     plain.cpu_share = 0;
+    plain.pair_split = 16;
     fine.strides = {4096, 512, 32, 2, 1};
     fine.cert_split = 64;
     fine.test_min_blocks = 8;
     fine.defer_ms = 1;  // many tests given up and run again on the CPU
     fine.cpu_share = 0;
+    fine.pair_split = 63;  // pieces deferred one by one
     deferring.defer_ms = 20;
+    deferring.pair_split = 0;  // whole tests, one a thread
     deferring.cpu_share = 0;
     handing.defer_ms = 1;  // many moves handed over
     handing.cpu_share = 1;
+    handing.pair_split = 3;
     return {gpu::GpuSweepTuning{}, plain, fine, deferring, handing};
 }
 
@@ -384,15 +389,21 @@ TEST(GpuSweepTuning, TextRoundTripsAndBadSettingsAreRefused) {
     const gpu::GpuSweepTuning built_in;
     EXPECT_EQ(t.defer_ms, built_in.defer_ms);  // the defaults for the fields left out
     EXPECT_EQ(t.cpu_share, built_in.cpu_share);
-    const std::string tail = "/" + std::to_string(built_in.defer_ms) + "/" + std::to_string(built_in.cpu_share);
+    EXPECT_EQ(t.pair_split, built_in.pair_split);
+    const std::string tail = "/" + std::to_string(built_in.defer_ms) + "/" + std::to_string(built_in.cpu_share) + "/" +
+                             std::to_string(built_in.pair_split);
     EXPECT_EQ(gpu::sweep_tuning_text(t), "1024,256,64,16,4,1/16/1" + tail);
     EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("1/1")), "1/1/1" + tail);
-    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("8,1/2/8/20/0")), "8,1/2/8/20/0");
-    const gpu::GpuSweepTuning all = gpu::parse_sweep_tuning("64,1/4/8/0/2");
+    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("8,1/2/8/20/0")),
+              "8,1/2/8/20/0/" + std::to_string(built_in.pair_split));
+    EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning("8,1/2/8/20/0/0")), "8,1/2/8/20/0/0");
+    EXPECT_EQ(gpu::parse_sweep_tuning("8,1/2/8/20/0/63").pair_split, 63u);
+    const gpu::GpuSweepTuning all = gpu::parse_sweep_tuning("64,1/4/8/0/2/5");
     EXPECT_EQ(all.test_min_blocks, 8u);
     EXPECT_EQ(all.defer_ms, 0u);
     EXPECT_EQ(all.cpu_share, 2u);
-    EXPECT_EQ(gpu::sweep_tuning_text(all), "64,1/4/8/0/2");
+    EXPECT_EQ(all.pair_split, 5u);
+    EXPECT_EQ(gpu::sweep_tuning_text(all), "64,1/4/8/0/2/5");
     EXPECT_EQ(gpu::parse_sweep_tuning("64,1/4/8/0/0").cpu_share, 0u);
     EXPECT_EQ(gpu::sweep_tuning_text(gpu::parse_sweep_tuning(gpu::sweep_tuning_text(gpu::GpuSweepTuning{}))),
               gpu::sweep_tuning_text(gpu::GpuSweepTuning{}));
@@ -400,7 +411,8 @@ TEST(GpuSweepTuning, TextRoundTripsAndBadSettingsAreRefused) {
                             "64,,1/4", "64,-4,1/4", "64,16,1/x", "1e3,1/4", "9999999999,1/4", "64,16,4,1/16/2",
                             "64,16,4,1/16/", "64,16,4,1/16/8/8/8", "64,16,4,1//8", "64,1/4/1/60001",
                             "64,1/4/1/-1", "64,1/4/1/1234567", "64,1/4/1/20/3", "64,1/4/1/20/12",
-                            "64,1/4/1/20/", "64,1/4/1/20/x", "64,1/4/1/20/1/1"}) {
+                            "64,1/4/1/20/", "64,1/4/1/20/x", "64,1/4/1/20/1/64", "64,1/4/1/20/1/",
+                            "64,1/4/1/20/1/1234", "64,1/4/1/20/1/x", "64,1/4/1/20/1/1/1"}) {
         try {
             gpu::parse_sweep_tuning(bad);
             ADD_FAILURE() << "accepted '" << bad << "'";

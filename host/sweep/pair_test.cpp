@@ -17,4 +17,9 @@ PairResult test_pair_at_pose(const PartGeometry& X, const double pose[6], const 
     return hd::test_pair(view(X), hd::pose_rigid(pose), view(Y), TY, tol);
 }
 
+hd::PieceResult pair_piece(const PartGeometry& A, const PartGeometry& B, const hd::PairSplit& split,
+                           const PairTolerance& tol, int direction, hd::PairEntry entry) {
+    return hd::run_pair_piece(view(A), view(B), split, tol, direction, entry);
+}
+
 }  // namespace cadmate

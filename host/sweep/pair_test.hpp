@@ -35,4 +35,9 @@ PairResult test_pair(const PartGeometry& A, const RigidTransform& TA, const Part
 PairResult test_pair_at_pose(const PartGeometry& X, const double pose[6], const PartGeometry& Y, const hd::Rigid& TY,
                              const PairTolerance& tol);
 
+// One piece of a split pair test (hd::run_pair_piece) under the CPU engine's compile options:
+// the GPU's deferred pieces run here and give the kernel's result.
+hd::PieceResult pair_piece(const PartGeometry& A, const PartGeometry& B, const hd::PairSplit& split,
+                           const PairTolerance& tol, int direction, hd::PairEntry entry);
+
 }  // namespace cadmate

@@ -159,12 +159,13 @@ BatchSweepFunction make_gpu_batch_sweep_function(GeometryCache& cache, const Swe
                      stats.cpu_moves ? fmt::format(", waited {:.1f} ms for the CPU's moves", stats.cpu_wait_ms) : "");
         std::string rounds;
         for (const gpu::GpuRoundStats& r : stats.round_stats)
-            rounds += fmt::format("{}stride {}: {} items ({} shallow, {} deferred to the CPU) {:.1f} ms ({:.1f} on the "
-                                  "GPU), longest {:.2f} ms; {} certificates ({} proven, {} pieces, {} deferred) {:.1f} ms, "
-                                  "longest piece {:.2f} ms; {} moves handed to the CPU",
-                                  rounds.empty() ? "" : " | ", r.stride, r.items, r.shallow, r.deferred, r.test_ms,
-                                  r.gpu_test_ms, r.test_item_max_ms, r.cert_tries, r.cert_proven, r.cert_pieces,
-                                  r.deferred_pieces, r.cert_ms, r.piece_max_ms, r.handed);
+            rounds += fmt::format("{}stride {}: {} items ({} shallow, {} pair pieces, {} deferred to the CPU) {:.1f} ms "
+                                  "({:.1f} on the GPU), longest item {:.2f} ms, piece {:.2f} ms; {} certificates ({} "
+                                  "proven, {} pieces, {} deferred) {:.1f} ms, longest piece {:.2f} ms; {} moves handed "
+                                  "to the CPU",
+                                  rounds.empty() ? "" : " | ", r.stride, r.items, r.shallow, r.pair_pieces, r.deferred,
+                                  r.test_ms, r.gpu_test_ms, r.test_item_max_ms, r.pair_piece_max_ms, r.cert_tries,
+                                  r.cert_proven, r.cert_pieces, r.deferred_pieces, r.cert_ms, r.piece_max_ms, r.handed);
         spdlog::info("gpu sweep rounds ({}): {}", gpu::sweep_tuning_text(gpu::sweep_tuning()), rounds);
         if (totals) {
             totals->poses += stats.poses;

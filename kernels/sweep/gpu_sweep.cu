@@ -49,6 +49,7 @@ namespace {
 
 constexpr int kTestThreads = 64;
 constexpr uint32_t kMaxCertSplit = 64;  // GpuSweepTuning::cert_split's bound (the expansion's local list)
+constexpr uint32_t kMaxPairSplit = hd::kPairPieceCap - 1;  // GpuSweepTuning::pair_split's bound
 constexpr unsigned long long kNoHit = ~0ull;
 // kShallow: a chunk certificate covers the item (still to test, with the shallow test only).
 enum : uint8_t { kUnknown = 0, kClear = 1, kHit = 2, kShallow = 3 };
@@ -57,6 +58,8 @@ enum : uint8_t { kUnknown = 0, kClear = 1, kHit = 2, kShallow = 3 };
 // the largest one.
 struct RoundCounters {
     unsigned int work_count, next, cert_count, piece_count, piece_next, deferred_count, deferred_pieces;
+    unsigned int pair_piece_count, pair_piece_next, pair_deferred, pair_pieces_total;
+    unsigned long long pair_piece_max_ns;
     unsigned long long patches, shallow_tests, chunk_tries, chunks_proven;
     unsigned long long test_ns, test_max_ns, piece_ns, piece_max_ns;
 };
@@ -184,6 +187,162 @@ __global__ void apply_deferred_kernel(const DeferredResult* results, unsigned in
     const hd::MoveDesc& m = moves[pd.move];
     const unsigned long long item = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + w.y;
     record_item(d.i, d.r, false, chunks, pd, item, hit_key(pd.local, w.y), rc, status, depth, clearance, first_hit, certs);
+}
+
+// Full tests split into pieces (GpuSweepTuning::pair_split > 0), for the worklist entries
+// [i0, i1): split, pieces, combine. An entry's pieces are contiguous (direction 0's, then
+// direction 1's, each in the walk's order), so the piece index orders them as
+// hd::combine_pair_pieces reads them.
+struct ItemSplit {
+    hd::PairSplit sp;
+    uint32_t first_piece;
+};
+
+struct PairPiece {
+    uint32_t i;  // worklist entry
+    uint32_t direction;
+    hd::PairEntry entry;
+};
+
+// waiting[i]: 1 when entry i's verdict waits for its pieces (combine_kernel records it).
+__device__ inline PairTolerance item_tolerance(double eps, const hd::PoseDesc& pd) { return sweep_tolerance(eps, pd.step); }
+
+__global__ void split_kernel(const uint2* work, unsigned int i0, unsigned int i1, RoundCounters* rc,
+                             const hd::PoseDesc* poses, const hd::MoveDesc* moves, const hd::OtherDesc* others,
+                             const hd::GeomView* geoms, const unsigned long long* item_base, double eps, bool chunks,
+                             uint32_t split, uint8_t* status, double* depth, double* clearance,
+                             unsigned long long* first_hit, unsigned int* certs, ItemSplit* splits, PairPiece* pieces,
+                             uint8_t* waiting) {
+    const unsigned int i = i0 + blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= i1) return;
+    waiting[i] = 0;
+    clearance[i] = 0;
+    const uint2 w = work[i];
+    const hd::PoseDesc& pd = poses[w.x];
+    const hd::MoveDesc& m = moves[pd.move];
+    const unsigned long long key = hit_key(pd.local, w.y);
+    if (key >= first_hit[pd.move]) return;
+    const hd::OtherDesc& o = others[m.first_other + w.y];
+    const PairTolerance tol = item_tolerance(eps, pd);
+    const hd::Rigid T = hd::pose_rigid(pd.pose);
+    const unsigned long long item = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + w.y;
+    const hd::GeomView &X = geoms[m.moving_geom], &Y = geoms[o.geom];
+    if (status[item] == kShallow) {  // cheap: no walk to split
+        const PairResult r = hd::test_pair_shallow_surfaces(X, T, Y, o.T, tol);
+        atomicAdd(&rc->shallow_tests, 1ull);
+        record_item(i, r, true, chunks, pd, item, key, rc, status, depth, clearance, first_hit, certs);
+        return;
+    }
+    hd::PairEntry entries[2 * (kMaxPairSplit + 1)];
+    ItemSplit is;
+    hd::split_pair_test(X, T, Y, o.T, tol, split, split + 1, entries, &is.sp);
+    const uint32_t n = is.sp.decided ? 0 : is.sp.count[0] + is.sp.count[1];
+    if (n == 0) {  // decided by the prelude or the expansion alone
+        const hd::PieceResult* const none[2] = {nullptr, nullptr};
+        record_item(i, hd::combine_pair_pieces(is.sp, none, tol), false, chunks, pd, item, key, rc, status, depth,
+                    clearance, first_hit, certs);
+        return;
+    }
+    is.first_piece = atomicAdd(&rc->pair_piece_count, n);
+    for (uint32_t d = 0, at = is.first_piece; d < 2; ++d)
+        for (uint32_t k = 0; k < is.sp.count[d]; ++k) pieces[at++] = PairPiece{i, d, entries[d * (split + 1) + k]};
+    splits[i] = is;
+    waiting[i] = 1;
+}
+
+// collided[i]: the lowest piece of entry i found colliding (UINT_MAX: none yet); a piece
+// after it is not run (combine_pair_pieces stops there). A piece still running defer_ns
+// after it started gives up and goes on `deferred` (0: never).
+template <int MinBlocks>
+__global__ void __launch_bounds__(kTestThreads, MinBlocks) pair_piece_kernel(
+    const PairPiece* pieces, unsigned int np, RoundCounters* rc, const ItemSplit* splits, const uint2* work,
+    const hd::PoseDesc* poses, const hd::MoveDesc* moves, const hd::OtherDesc* others, const hd::GeomView* geoms,
+    double eps, unsigned long long defer_ns, const unsigned long long* first_hit, hd::PieceResult* results,
+    unsigned int* collided, unsigned int* deferred) {
+    unsigned long long my_patches = 0, my_max_ns = 0;
+    for (unsigned int p = atomicAdd(&rc->pair_piece_next, 1u); p < np; p = atomicAdd(&rc->pair_piece_next, 1u)) {
+        const PairPiece pc = pieces[p];
+        const uint2 w = work[pc.i];
+        const hd::PoseDesc& pd = poses[w.x];
+        if (hit_key(pd.local, w.y) >= *static_cast<const volatile unsigned long long*>(&first_hit[pd.move])) continue;
+        if (*static_cast<volatile unsigned int*>(&collided[pc.i]) < p) continue;
+        const hd::MoveDesc& m = moves[pd.move];
+        const hd::OtherDesc& o = others[m.first_other + w.y];
+        const unsigned long long t0 = hd::device_clock_ns();
+        PairTolerance tol = item_tolerance(eps, pd);
+        tol.deadline_ns = defer_ns ? t0 + defer_ns : 0;
+        const hd::PieceResult r = hd::run_pair_piece(geoms[m.moving_geom], geoms[o.geom], splits[pc.i].sp, tol,
+                                                     int(pc.direction), pc.entry);
+        my_patches += r.patches;
+        if (r.aborted) {
+            deferred[atomicAdd(&rc->pair_deferred, 1u)] = p;
+        } else {
+            results[p] = r;
+            if (r.collide) atomicMin(&collided[pc.i], p);
+        }
+        const unsigned long long dt = hd::device_clock_ns() - t0;
+        my_max_ns = dt > my_max_ns ? dt : my_max_ns;
+    }
+    atomicAdd(&rc->patches, my_patches);
+    atomicMax(&rc->pair_piece_max_ns, my_max_ns);
+}
+
+// A deferred piece, for the host: the piece, its entry's split, pose and parts.
+struct DeferredPairPiece {
+    unsigned int p;
+    PairPiece piece;
+    hd::PairSplit sp;
+    hd::PoseDesc pose;
+    uint32_t moving_geom, other_geom;
+};
+
+__global__ void gather_pair_pieces_kernel(const unsigned int* deferred, unsigned int n, const PairPiece* pieces,
+                                          const ItemSplit* splits, const uint2* work, const hd::PoseDesc* poses,
+                                          const hd::MoveDesc* moves, const hd::OtherDesc* others,
+                                          DeferredPairPiece* out) {
+    const unsigned int k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n) return;
+    const unsigned int p = deferred[k];
+    const PairPiece pc = pieces[p];
+    const uint2 w = work[pc.i];
+    const hd::PoseDesc& pd = poses[w.x];
+    const hd::MoveDesc& m = moves[pd.move];
+    out[k] = DeferredPairPiece{p, pc, splits[pc.i].sp, pd, m.moving_geom, others[m.first_other + w.y].geom};
+}
+
+// The host's results of deferred pieces (abandon: their entries wait no more: unresolved).
+struct HostPieceResult {
+    unsigned int p;
+    hd::PieceResult r;
+};
+
+__global__ void apply_pair_pieces_kernel(const HostPieceResult* in, unsigned int n, bool abandon,
+                                         const PairPiece* pieces, hd::PieceResult* results, uint8_t* waiting) {
+    const unsigned int k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n) return;
+    if (abandon)
+        waiting[pieces[in[k].p].i] = 0;
+    else
+        results[in[k].p] = in[k].r;
+}
+
+__global__ void combine_kernel(const uint2* work, unsigned int i0, unsigned int i1, RoundCounters* rc,
+                               const hd::PoseDesc* poses, const hd::MoveDesc* moves,
+                               const unsigned long long* item_base, double eps, bool chunks, const ItemSplit* splits,
+                               const hd::PieceResult* results, const uint8_t* waiting, uint8_t* status, double* depth,
+                               double* clearance, unsigned long long* first_hit, unsigned int* certs) {
+    const unsigned int i = i0 + blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= i1 || !waiting[i]) return;
+    const uint2 w = work[i];
+    const hd::PoseDesc& pd = poses[w.x];
+    const hd::MoveDesc& m = moves[pd.move];
+    const unsigned long long key = hit_key(pd.local, w.y);
+    if (key >= first_hit[pd.move]) return;  // a hit this round comes earlier: some pieces were not run
+    const ItemSplit& is = splits[i];
+    const hd::PieceResult* const by_direction[2] = {results + is.first_piece, results + is.first_piece + is.sp.count[0]};
+    const unsigned long long item = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + w.y;
+    record_item(i, hd::combine_pair_pieces(is.sp, by_direction, item_tolerance(eps, pd)), false, chunks, pd, item, key,
+                rc, status, depth, clearance, first_hit, certs);
 }
 
 __global__ void cover_kernel(const uint2* work, unsigned int n, const double* clearance, const hd::PoseDesc* poses,
@@ -594,6 +753,106 @@ unsigned int run_deferred(unsigned int nd, const FlatMoves& f, const SweepOption
     return nd;
 }
 
+// Device scratch of the split full tests (kept across rounds and slices).
+struct SplitBuffers {
+    DeviceBuffer splits, pieces, results, collided, waiting, deferred;
+};
+
+// Entries a slice of split tests holds (its pieces' scratch: ~2 KB an entry at split 16).
+constexpr unsigned int kSplitSlice = 1u << 18;
+
+// The round's n worklist entries with their full tests split into pieces (tuning.pair_split
+// > 0; replaces test_kernel), in slices of kSplitSlice entries: split_kernel, the pieces on
+// persistent threads, the pieces past the deadline on the CPU's cores (pair_piece: the same
+// hd code, the same result) or, with `hand_over`, their moves to the CPU (their entries stay
+// unresolved, with clearance 0), then combine_kernel. Returns the pieces deferred; adds the
+// pieces run to *pieces.
+unsigned int run_split_tests(unsigned int n, const FlatMoves& f, const SweepOptions& opt, bool certify,
+                             const GpuSweepTuning& tuning, SplitBuffers& sb, const DeviceBuffer& d_work,
+                             const DeviceBuffer& d_poses, const DeviceBuffer& d_moves, const DeviceBuffer& d_others,
+                             const DeviceBuffer& d_geoms, const DeviceBuffer& d_item_base, RoundCounters* rc,
+                             DeviceBuffer& d_status, DeviceBuffer& d_depth, DeviceBuffer& d_clearance,
+                             DeviceBuffer& d_first_hit, DeviceBuffer& d_certs, std::vector<uint32_t>* hand_over,
+                             uint64_t* pieces) {
+    const uint32_t split = tuning.pair_split;
+    const unsigned int slice = std::min(n, kSplitSlice);
+    const size_t max_pieces = size_t(slice) * 2 * (split + 1);
+    sb.splits.reserve(sizeof(ItemSplit) * size_t(n));
+    sb.waiting.reserve(size_t(n));
+    sb.collided.reserve(sizeof(unsigned int) * size_t(n));
+    sb.pieces.reserve(sizeof(PairPiece) * max_pieces);
+    sb.results.reserve(sizeof(hd::PieceResult) * max_pieces);
+    sb.deferred.reserve(sizeof(unsigned int) * max_pieces);
+    const auto piece_kernel_fn = tuning.test_min_blocks == 8 ? pair_piece_kernel<8> : pair_piece_kernel<1>;
+    const int piece_blocks = persistent_blocks(piece_kernel_fn);
+    unsigned int deferred_total = 0;
+    for (unsigned int i0 = 0; i0 < n; i0 += slice) {
+        const unsigned int i1 = std::min(n, i0 + slice);
+        CADMATE_CUDA_CHECK(cudaMemset(&rc->pair_piece_count, 0, 3 * sizeof(unsigned int)));  // count, next, deferred
+        sb.collided.fill_bytes(0xff, sizeof(unsigned int) * size_t(n));
+        split_kernel<<<blocks(i1 - i0, 64), 64>>>(
+            d_work.as<const uint2>(), i0, i1, rc, d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
+            d_others.as<const hd::OtherDesc>(), d_geoms.as<const hd::GeomView>(),
+            d_item_base.as<const unsigned long long>(), opt.eps, certify, split, d_status.as<uint8_t>(),
+            d_depth.as<double>(), d_clearance.as<double>(), d_first_hit.as<unsigned long long>(),
+            d_certs.as<unsigned int>(), sb.splits.as<ItemSplit>(), sb.pieces.as<PairPiece>(), sb.waiting.as<uint8_t>());
+        CADMATE_CUDA_CHECK_LAUNCH(split_kernel);
+        unsigned int np = 0;
+        CADMATE_CUDA_CHECK(cudaMemcpy(&np, &rc->pair_piece_count, sizeof(np), cudaMemcpyDeviceToHost));
+        *pieces += np;
+        if (np > 0) {
+            piece_kernel_fn<<<piece_blocks, kTestThreads>>>(
+                sb.pieces.as<const PairPiece>(), np, rc, sb.splits.as<const ItemSplit>(), d_work.as<const uint2>(),
+                d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(), d_others.as<const hd::OtherDesc>(),
+                d_geoms.as<const hd::GeomView>(), opt.eps, 1000000ull * tuning.defer_ms,
+                d_first_hit.as<const unsigned long long>(), sb.results.as<hd::PieceResult>(),
+                sb.collided.as<unsigned int>(), sb.deferred.as<unsigned int>());
+            CADMATE_CUDA_CHECK_LAUNCH(piece_kernel_fn);
+        }
+        unsigned int nd = 0;
+        CADMATE_CUDA_CHECK(cudaMemcpy(&nd, &rc->pair_deferred, sizeof(nd), cudaMemcpyDeviceToHost));
+        if (nd > 0) {
+            deferred_total += nd;
+            DeviceBuffer d_items(sizeof(DeferredPairPiece) * nd);
+            gather_pair_pieces_kernel<<<blocks(nd, 128), 128>>>(
+                sb.deferred.as<const unsigned int>(), nd, sb.pieces.as<const PairPiece>(), sb.splits.as<const ItemSplit>(),
+                d_work.as<const uint2>(), d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
+                d_others.as<const hd::OtherDesc>(), d_items.as<DeferredPairPiece>());
+            CADMATE_CUDA_CHECK_LAUNCH(gather_pair_pieces_kernel);
+            std::vector<DeferredPairPiece> items(nd);
+            d_items.download(items.data(), sizeof(DeferredPairPiece) * nd);
+            std::vector<HostPieceResult> results(nd);
+            if (hand_over) {
+                for (unsigned k = 0; k < nd; ++k) {
+                    hand_over->push_back(items[k].pose.move);
+                    results[k].p = items[k].p;
+                }
+            } else {
+                tbb::parallel_for(unsigned(0), nd, [&](unsigned k) {
+                    const DeferredPairPiece& d = items[k];
+                    results[k].p = d.p;
+                    results[k].r = pair_piece(*f.geoms[d.moving_geom], *f.geoms[d.other_geom], d.sp,
+                                              sweep_tolerance(opt.eps, d.pose.step), int(d.piece.direction),
+                                              d.piece.entry);
+                });
+            }
+            DeviceBuffer d_results = DeviceBuffer::from(results);
+            apply_pair_pieces_kernel<<<blocks(nd, 128), 128>>>(d_results.as<const HostPieceResult>(), nd, hand_over != nullptr,
+                                                               sb.pieces.as<const PairPiece>(),
+                                                               sb.results.as<hd::PieceResult>(), sb.waiting.as<uint8_t>());
+            CADMATE_CUDA_CHECK_LAUNCH(apply_pair_pieces_kernel);
+        }
+        combine_kernel<<<blocks(i1 - i0, 128), 128>>>(
+            d_work.as<const uint2>(), i0, i1, rc, d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
+            d_item_base.as<const unsigned long long>(), opt.eps, certify, sb.splits.as<const ItemSplit>(),
+            sb.results.as<const hd::PieceResult>(), sb.waiting.as<const uint8_t>(), d_status.as<uint8_t>(),
+            d_depth.as<double>(), d_clearance.as<double>(), d_first_hit.as<unsigned long long>(),
+            d_certs.as<unsigned int>());
+        CADMATE_CUDA_CHECK_LAUNCH(combine_kernel);
+    }
+    return deferred_total;
+}
+
 }  // namespace
 
 void set_geometry_cache_bytes(size_t bytes) {
@@ -607,12 +866,14 @@ namespace {
 // Throws unless the strides decrease to 1 and the split is in range (`shown`: the setting as given).
 void check_tuning(const GpuSweepTuning& t, const std::string& shown) {
     bool ok = !t.strides.empty() && t.strides.back() == 1 && t.cert_split >= 1 && t.cert_split <= kMaxCertSplit &&
-              (t.test_min_blocks == 1 || t.test_min_blocks == 8) && t.defer_ms <= 60000 && t.cpu_share <= 2;
+              (t.test_min_blocks == 1 || t.test_min_blocks == 8) && t.defer_ms <= 60000 && t.cpu_share <= 2 &&
+              t.pair_split <= kMaxPairSplit;
     for (size_t i = 1; i < t.strides.size() && ok; ++i) ok = t.strides[i] < t.strides[i - 1];
     if (!ok)
         throw std::invalid_argument("GPU sweep tuning '" + shown + "': strides must decrease to 1, the split must be 1.." +
                                     std::to_string(kMaxCertSplit) +
-                                    ", the blocks an SM holds 1 or 8, the deferral at most 60000 ms and the CPU share 0, 1 or 2");
+                                    ", the blocks an SM holds 1 or 8, the deferral at most 60000 ms, the CPU share 0, 1 or 2 "
+                                    "and the pair split at most " + std::to_string(kMaxPairSplit));
 }
 
 }  // namespace
@@ -640,7 +901,7 @@ GpuSweepTuning sweep_tuning() {
 }
 
 GpuSweepTuning parse_sweep_tuning(const std::string& text) {
-    // STRIDE,...,1/SPLIT[/BLOCKS[/DEFER_MS[/CPU_SHARE]]]: digits only in every number.
+    // STRIDE,...,1/SPLIT[/BLOCKS[/DEFER_MS[/CPU_SHARE[/PAIR_SPLIT]]]]: digits only in every number.
     const auto number = [](const std::string& x, size_t max_digits) {
         return !x.empty() && x.size() <= max_digits && x.find_first_not_of("0123456789") == std::string::npos;
     };
@@ -655,22 +916,24 @@ GpuSweepTuning parse_sweep_tuning(const std::string& text) {
         if (ok) t.strides.push_back(uint32_t(std::stoul(item)));
         p = q + 1;
     }
-    // The fields after the strides: SPLIT, then optional BLOCKS, DEFER_MS and CPU_SHARE.
+    // The fields after the strides: SPLIT, then optional BLOCKS, DEFER_MS, CPU_SHARE and PAIR_SPLIT.
     std::vector<std::string> rest;
     for (size_t p = slash; ok && p != std::string::npos;) {
         const size_t q = text.find('/', p + 1);
         rest.push_back(text.substr(p + 1, q == std::string::npos ? std::string::npos : q - p - 1));
         p = q;
     }
-    ok = ok && rest.size() <= 4 && number(rest[0], 3) && (rest.size() < 2 || number(rest[1], 2)) &&
-         (rest.size() < 3 || number(rest[2], 6)) && (rest.size() < 4 || number(rest[3], 1));
+    ok = ok && rest.size() <= 5 && number(rest[0], 3) && (rest.size() < 2 || number(rest[1], 2)) &&
+         (rest.size() < 3 || number(rest[2], 6)) && (rest.size() < 4 || number(rest[3], 1)) &&
+         (rest.size() < 5 || number(rest[4], 3));
     if (!ok)
         throw std::invalid_argument("GPU sweep tuning '" + text +
-                                    "': want STRIDE,...,1/SPLIT[/BLOCKS[/DEFER_MS[/CPU_SHARE]]]");
+                                    "': want STRIDE,...,1/SPLIT[/BLOCKS[/DEFER_MS[/CPU_SHARE[/PAIR_SPLIT]]]]");
     t.cert_split = uint32_t(std::stoul(rest[0]));
     if (rest.size() > 1) t.test_min_blocks = uint32_t(std::stoul(rest[1]));
     if (rest.size() > 2) t.defer_ms = uint32_t(std::stoul(rest[2]));
     if (rest.size() > 3) t.cpu_share = uint32_t(std::stoul(rest[3]));
+    if (rest.size() > 4) t.pair_split = uint32_t(std::stoul(rest[4]));
     check_tuning(t, text);
     return t;
 }
@@ -679,7 +942,7 @@ std::string sweep_tuning_text(const GpuSweepTuning& t) {
     std::string out;
     for (uint32_t x : t.strides) out += (out.empty() ? "" : ",") + std::to_string(x);
     return out + "/" + std::to_string(t.cert_split) + "/" + std::to_string(t.test_min_blocks) + "/" +
-           std::to_string(t.defer_ms) + "/" + std::to_string(t.cpu_share);
+           std::to_string(t.defer_ms) + "/" + std::to_string(t.cpu_share) + "/" + std::to_string(t.pair_split);
 }
 
 std::vector<hd::PoseDesc> integrate_poses_cuda(FlatMoves& f, double step) {
@@ -796,6 +1059,7 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
     t0 = std::chrono::steady_clock::now();
     DeviceBuffer d_work, d_clearance, d_certs, d_deferred, d_counters(sizeof(RoundCounters));
     CertBuffers cb;
+    SplitBuffers sb;
     RoundCounters* rc = d_counters.as<RoundCounters>();
     const bool chunks = !opt.dense && opt.chunk_certificates;
     const auto test = tuning.test_min_blocks == 8 ? test_kernel<8> : test_kernel<1>;
@@ -846,17 +1110,24 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
         st.tested += n;
         // The last round has no poses left between its own to certify.
         const bool certify = chunks && stride > 1;
-        test<<<test_blocks, kTestThreads>>>(
-            d_work.as<const uint2>(), n, rc, d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
-            d_others.as<const hd::OtherDesc>(), d_geoms.as<const hd::GeomView>(),
-            d_item_base.as<const unsigned long long>(), opt.eps, certify,
-            1000000ull * tuning.defer_ms, d_status.as<uint8_t>(), d_depth.as<double>(), d_clearance.as<double>(),
-            d_first_hit.as<unsigned long long>(), d_certs.as<unsigned int>(), d_deferred.as<unsigned int>());
-        CADMATE_CUDA_CHECK_LAUNCH(test);
-        d_counters.download(&host, sizeof(host));
         GpuRoundStats rs;
-        rs.gpu_test_ms = ms_since(round_t0);
-        if (host.deferred_count > 0)
+        if (tuning.pair_split > 0) {
+            rs.deferred = run_split_tests(n, f, opt, certify, tuning, sb, d_work, d_poses, d_moves, d_others, d_geoms,
+                                          d_item_base, rc, d_status, d_depth, d_clearance, d_first_hit, d_certs,
+                                          share ? &handed : nullptr, &rs.pair_pieces);
+            rs.gpu_test_ms = ms_since(round_t0);
+        } else {
+            test<<<test_blocks, kTestThreads>>>(
+                d_work.as<const uint2>(), n, rc, d_poses.as<const hd::PoseDesc>(), d_moves.as<const hd::MoveDesc>(),
+                d_others.as<const hd::OtherDesc>(), d_geoms.as<const hd::GeomView>(),
+                d_item_base.as<const unsigned long long>(), opt.eps, certify, 1000000ull * tuning.defer_ms,
+                d_status.as<uint8_t>(), d_depth.as<double>(), d_clearance.as<double>(),
+                d_first_hit.as<unsigned long long>(), d_certs.as<unsigned int>(), d_deferred.as<unsigned int>());
+            CADMATE_CUDA_CHECK_LAUNCH(test);
+        }
+        d_counters.download(&host, sizeof(host));
+        if (tuning.pair_split == 0) rs.gpu_test_ms = ms_since(round_t0);
+        if (tuning.pair_split == 0 && host.deferred_count > 0)
             rs.deferred = run_deferred(host.deferred_count, f, opt, certify, d_deferred, d_work, d_poses, d_moves,
                                        d_item_base, rc, d_status, d_depth, d_clearance, d_first_hit, d_certs,
                                        share ? &handed : nullptr);
@@ -899,6 +1170,7 @@ std::vector<TurnCollision> sweep_moves_cuda(const std::vector<SweepMoveRef>& ref
         rs.test_item_sum_ms = 1e-6 * double(host.test_ns);
         rs.piece_max_ms = 1e-6 * double(host.piece_max_ns);
         rs.piece_sum_ms = 1e-6 * double(host.piece_ns);
+        rs.pair_piece_max_ms = 1e-6 * double(host.pair_piece_max_ns);
         st.round_stats.push_back(rs);
         st.patches += host.patches;
         st.shallow_tests += host.shallow_tests;

@@ -21,6 +21,10 @@ struct GpuRoundStats {
     uint32_t stride = 0;
     uint64_t items = 0, shallow = 0, deferred = 0, cert_tries = 0, cert_proven = 0, cert_pieces = 0,
              deferred_pieces = 0;
+    // The full tests' pieces (GpuSweepTuning::pair_split; `deferred` counts the deferred ones
+    // then) and the longest one on the GPU's threads.
+    uint64_t pair_pieces = 0;
+    double pair_piece_max_ms = 0;
     // Moves handed to the CPU this round (cpu_share >= 1: their tests or pieces were deferred).
     uint64_t handed = 0;
     // test_ms: the round's tests in all (gpu_test_ms of it the kernel; the rest the deferred
@@ -70,6 +74,11 @@ struct GpuSweepTuning {
     //      GPU's rounds end.
     // Built in: 2 with defer_ms 60 (bench/RESULTS.md 2026-12-25, twenty-seventh session).
     uint32_t cpu_share = 2;
+    // Pieces each direction of a full pair test is split into, each run by its own thread
+    // (hd::split_pair_test: the same flag and depth as the whole test), so that one contact
+    // test's walk does not run on one thread; 0: one thread runs the whole test. At most 63.
+    // A piece past defer_ms defers as a test does. Built in: 0 until measured on a GPU.
+    uint32_t pair_split = 0;
 };
 // Throws std::invalid_argument on strides that do not decrease to 1 or a split out of range.
 void set_sweep_tuning(const GpuSweepTuning& tuning);
@@ -77,8 +86,8 @@ void set_sweep_tuning(const GpuSweepTuning& tuning);
 // starts with it set (for benchmarks; a malformed value throws at the first sweep), or the
 // last set_sweep_tuning's.
 GpuSweepTuning sweep_tuning();
-// "1024,256,64,16,4,1/16/1/60/2" (strides / split [/ blocks an SM holds [/ defer ms [/ cpu
-// share]]]) <-> a tuning (the text always has all five fields); parse throws
+// "1024,256,64,16,4,1/16/1/60/2/16" (strides / split [/ blocks an SM holds [/ defer ms [/ cpu
+// share [/ pair split]]]]) <-> a tuning (the text always has all six fields); parse throws
 // std::invalid_argument.
 GpuSweepTuning parse_sweep_tuning(const std::string& text);
 std::string sweep_tuning_text(const GpuSweepTuning& tuning);

@@ -928,9 +928,10 @@ CADMATE_HD PieceResult run_pair_piece(const GeomView& A, const GeomView& B, cons
     return r;
 }
 
-// The pair test's result from its split and every piece's result (pieces[k] for out[k], the
-// same layout: direction 1's from pieces + cap). No piece may be aborted.
-CADMATE_HD PairResult combine_pair_pieces(const PairSplit& sp, const PieceResult* pieces, uint32_t cap,
+// The pair test's result from its split and its pieces' results (by_direction[d][k] for
+// direction d's k-th entry). Only pieces up to the first that collides are read; none of
+// those may be aborted.
+CADMATE_HD PairResult combine_pair_pieces(const PairSplit& sp, const PieceResult* const by_direction[2],
                                           const PairTolerance& tol) {
     if (sp.decided) return sp.res;
     PairResult res;
@@ -938,7 +939,7 @@ CADMATE_HD PairResult combine_pair_pieces(const PairSplit& sp, const PieceResult
     bool contact = sp.contained || sp.contact;
     double sep = sp.separation;
     for (int direction = 0; direction < 2; ++direction) {
-        const PieceResult* p = pieces + direction * cap;
+        const PieceResult* p = by_direction[direction];
         for (uint32_t k = 0; k < sp.count[direction]; ++k) {
             res.patches += p[k].patches;
             if (p[k].collide) {
@@ -972,7 +973,8 @@ CADMATE_HD PairResult test_pair_split(const GeomView& A, const Rigid& TA, const 
         for (uint32_t k = 0; k < sp.count[direction]; ++k)
             pieces[direction * kPairPieceCap + k] =
                 run_pair_piece(A, B, sp, tol, direction, out[direction * kPairPieceCap + k]);
-    return combine_pair_pieces(sp, pieces, kPairPieceCap, tol);
+    const PieceResult* const by_direction[2] = {pieces, pieces + kPairPieceCap};
+    return combine_pair_pieces(sp, by_direction, tol);
 }
 
 }  // namespace cadmate::hd
