@@ -135,22 +135,33 @@ std::vector<Part> test_parts() {
     return p;
 }
 
-PairTolerance tolerance(double step) {
-    PairTolerance t = sweep_tolerance(kEps, step);
-    return t;
-}
+PairTolerance tolerance(double step) { return sweep_tolerance(kEps, step); }
+
+// The parts and a test's cases over them (cases point into the parts: not copied).
+struct CaseSet {
+    std::vector<Part> parts = test_parts();
+    Part speck = part("speck cube(0.0011) and box", speck_and_box()), unit = part("cube(1)", cube(1));
+    std::vector<Case> all;
+    CaseSet(uint64_t seed, int count, uint64_t speck_seed, int specks) : all(cases(parts, seed, count)) {
+        for (const Case& c : speck_cases(speck, unit, speck_seed, specks)) all.push_back(c);
+    }
+    CaseSet(const CaseSet&) = delete;
+};
+
+// A case's parts and poses as the hd functions take them.
+struct HdCase {
+    hd::GeomView A, B;
+    hd::Rigid TA, TB;
+    explicit HdCase(const Case& c) : A(view(*c.a->geom)), B(view(*c.b->geom)), TA(to_hd(c.ta)), TB(to_hd(c.tb)) {}
+};
 
 }  // namespace
 
 TEST(PairSplit, VerdictDoesNotDependOnWhetherTheSeparationIsWanted) {
-    const std::vector<Part> parts = test_parts();
     int collide = 0, clear = 0, refined = 0;
-    const Part speck = part("speck cube(0.0011) and box", speck_and_box()), unit = part("cube(1)", cube(1));
-    std::vector<Case> all = cases(parts, 20261225, 90);
-    for (const Case& c : speck_cases(speck, unit, 20261227, 20)) all.push_back(c);
-    for (const Case& c : all) {
-        const hd::GeomView A = view(*c.a->geom), B = view(*c.b->geom);
-        const hd::Rigid TA = to_hd(c.ta), TB = to_hd(c.tb);
+    const CaseSet set(20261225, 90, 20261227, 20);
+    for (const Case& c : set.all) {
+        const auto [A, B, TA, TB] = HdCase(c);
         const PairResult none = hd::test_pair(A, TA, B, TB, tolerance(0));
         for (double step : {kEps, 4 * kEps}) {
             const PairResult r = hd::test_pair(A, TA, B, TB, tolerance(step));
@@ -168,14 +179,10 @@ TEST(PairSplit, VerdictDoesNotDependOnWhetherTheSeparationIsWanted) {
 }
 
 TEST(PairSplit, PiecesGiveTheWholeTestsVerdictBitForBit) {
-    const std::vector<Part> parts = test_parts();
     int collide = 0, clear = 0, split = 0, pushed = 0;
-    const Part speck = part("speck cube(0.0011) and box", speck_and_box()), unit = part("cube(1)", cube(1));
-    std::vector<Case> all = cases(parts, 20261226, 60);
-    for (const Case& c : speck_cases(speck, unit, 20261228, 10)) all.push_back(c);
-    for (const Case& c : all) {
-        const hd::GeomView A = view(*c.a->geom), B = view(*c.b->geom);
-        const hd::Rigid TA = to_hd(c.ta), TB = to_hd(c.tb);
+    const CaseSet set(20261226, 60, 20261228, 10);
+    for (const Case& c : set.all) {
+        const auto [A, B, TA, TB] = HdCase(c);
         const PairTolerance tol = tolerance(kEps);
         const PairResult whole = hd::test_pair(A, TA, B, TB, tol);
         (whole.collide ? collide : clear) += 1;
