@@ -82,6 +82,8 @@ constexpr double kCertifyRadius = 64.0;
 // 0 clear, -1 split): cleared by its bound, but opened all the same to refine the separation,
 // its pieces walked separation-only (PairEntry).
 constexpr int kSplitForSeparation = -2;
+// Bisection levels beyond which a split walk opens no triangle entry (PairEntry::path).
+constexpr uint32_t kMaxSplitLevel = 60;
 // Depth of the sub-triangle stack (a split pushes one sibling per level; level <= 41).
 constexpr int kPatchStack = 48;
 
@@ -90,8 +92,14 @@ constexpr int kPatchStack = 48;
 // refine the separation: an ancestor was already cleared by a bound (depth below
 // eps + delta), so a depth found below it is recorded as contact, never as a collision. That
 // keeps the verdict independent of whether the separation is wanted.
+// An entry may also be one triangle of a leaf (prim: its position in X's prims, else
+// UINT32_MAX), or a piece of one: `level` longest-edge bisections, child k of the level-k
+// split taken by bit k of `path` (0: the half the walk visits first). size: its ball's
+// radius (what the split opens first).
 struct PairEntry {
-    uint32_t node = 0, hint = UINT32_MAX, sep_only = 0;
+    uint32_t node = 0, hint = UINT32_MAX, sep_only = 0, prim = UINT32_MAX, level = 0;
+    uint64_t path = 0;
+    double size = 1e300;
 };
 
 // One direction of P: the depth of X's surface inside Y, X's points mapped into Y's frame
@@ -108,6 +116,10 @@ public:
     // of expand()).
     CADMATE_HD bool run_from(PairEntry from) {
         if (X_.num_tri == 0 || Y_.num_tri == 0) return false;
+        if (from.prim != UINT32_MAX) {
+            const SubTriangle t = entry_triangle(from);
+            return patch(t.a, t.b, t.c, t.sep_only, t.level);
+        }
         PairEntry stack[kBvhStack];
         int sp = 0;
         stack[sp++] = from;
@@ -130,15 +142,21 @@ public:
 
     // Splits the walk into pieces for threads that run apart (the GPU's): out[0..*count) are
     // entries in the order the walk pops them, each the root of a subtree the walk visits
-    // whole before the next, found by opening the first entry that is an inner node walked
-    // for depth (not separation alone) until `want` such entries are pending (or none can be
-    // opened, or `cap` would be passed). The walk's verdict is then: the first piece (in
-    // order) whose run_from finds a depth above the collision threshold, else the
-    // expansion's own hit (returned true, `depth` set: an opened node found one, and every
-    // entry the walk would pop after it is dropped), else clear. The pair test's verdicts
-    // and depths do not depend on the walk's state (docs/collisions.md "Split walks"), so
-    // each piece may start from a fresh object: the result is run()'s, bit for bit; the
-    // clearance (contact, separation) is the union of the pieces' and the expansion's.
+    // whole before the next, found by opening the largest entry walked for depth (not
+    // separation alone): an inner node into its children, a leaf into its triangles, a
+    // triangle into its halves, until `want` such entries are pending (or none can be opened,
+    // or `cap` would be passed). The walk's verdict is then: the first piece (in order) whose
+    // run_from finds a depth above eps, else the expansion's own hit (returned true, `depth`
+    // set: an opened entry found one, and every entry the walk would pop after it is
+    // dropped), else clear. The pair test's verdicts and depths do not depend on the walk's
+    // state (docs/collisions.md "Split walks"), so each piece may start from a fresh object:
+    // the result is run()'s, bit for bit; the clearance (contact, separation) is the union of
+    // the pieces' and the expansion's.
+    CADMATE_HD bool openable(const PairEntry& e) const {
+        if (e.prim != UINT32_MAX) return e.level < kMaxSplitLevel;
+        return !X_.nodes[e.node].leaf() || X_.nodes[e.node].count <= 4;  // (made[] holds 4)
+    }
+
     CADMATE_HD bool expand(uint32_t want, PairEntry* out, uint32_t cap, uint32_t* count) {
         *count = 0;
         if (X_.num_tri == 0 || Y_.num_tri == 0 || cap == 0) return false;
@@ -148,25 +166,54 @@ public:
             for (uint32_t i = 0; i < *count; ++i) {
                 if (out[i].sep_only) continue;
                 ++walked;
-                if (open == UINT32_MAX && !X_.nodes[out[i].node].leaf()) open = i;
+                if (openable(out[i]) && (open == UINT32_MAX || out[i].size > out[open].size)) open = i;
             }
-            if (walked >= want || open == UINT32_MAX || *count + 1 > cap) return false;
+            if (walked >= want || open == UINT32_MAX) return false;
             const PairEntry e = out[open];
-            PairEntry kept[2];
-            int nk = 0;
-            if (children(X_.nodes[e.node], e, kept, &nk)) {
-                *count = open;  // the walk pops the entries after it only later
-                return true;
+            PairEntry made[4];
+            int nm = 0;
+            if (e.prim != UINT32_MAX) {
+                const SubTriangle t = entry_triangle(e);
+                const int verdict = triangle(t.a, t.b, t.c, t.level);
+                if (verdict > 0) {  // (e is walked for depth)
+                    *count = open;  // the walk pops the entries after it only later
+                    return true;
+                }
+                if (verdict != 0) {
+                    SubTriangle first, second;
+                    bisect(t, verdict == kSplitForSeparation, &first, &second);
+                    const uint32_t sep = verdict == kSplitForSeparation ? 1u : 0u;
+                    made[nm++] = PairEntry{e.node, e.hint, sep, e.prim, e.level + 1, e.path, triangle_size(second)};
+                    made[nm++] = PairEntry{e.node, e.hint, sep, e.prim, e.level + 1, e.path | (uint64_t(1) << e.level),
+                                           triangle_size(first)};
+                }
+            } else if (X_.nodes[e.node].leaf()) {
+                const BvhNode& n = X_.nodes[e.node];
+                if (!leaf_cleared_whole(n, e))
+                    for (uint32_t i = n.first; i < n.first + n.count; ++i) {
+                        const uint32_t tr = X_.prims[i];
+                        const SubTriangle t{map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)), 0, false};
+                        made[nm++] = PairEntry{e.node, e.hint, 0, i, 0, 0, triangle_size(t)};
+                    }
+            } else {
+                PairEntry kept[2];
+                int nk = 0;
+                if (children(X_.nodes[e.node], e, kept, &nk)) {
+                    *count = open;
+                    return true;
+                }
+                // The walk pushes kept[0], kept[1] and pops them in reverse.
+                for (int k = nk; k-- > 0;) made[nm++] = kept[k];
             }
-            // The walk pushes kept[0], kept[1] and pops them in reverse. The entries after the
-            // opened one move by nk - 1 (left: front first; right: back first).
+            if (*count - 1 + uint32_t(nm) > cap) return false;  // (the opened entry's work is repeated by its piece)
+            // The entries after the opened one move by nm - 1.
             const uint32_t tail = *count - open - 1;
-            if (nk == 0)
+            if (nm == 0)
                 for (uint32_t k = 0; k < tail; ++k) out[open + k] = out[open + 1 + k];
-            else if (nk == 2)
-                for (uint32_t k = tail; k-- > 0;) out[open + 2 + k] = out[open + 1 + k];
-            for (int k = 0; k < nk; ++k) out[open + k] = kept[nk - 1 - k];
-            *count = *count - 1 + uint32_t(nk);
+            else
+                for (uint32_t k = tail; k-- > 0;) out[open + uint32_t(nm) + k] = out[open + 1 + k];
+            for (int k = 0; k < nm; ++k) out[open + k] = made[k];
+            *count = *count - 1 + uint32_t(nm);
         }
     }
 
@@ -190,6 +237,18 @@ private:
     // A leaf popped: the whole leaf's free-space certificates, else its triangles. true: a
     // collision (never below a separation-only entry).
     CADMATE_HD bool leaf(const BvhNode& n, const PairEntry& e) {
+        if (leaf_cleared_whole(n, e)) return false;
+        for (uint32_t i = n.first; i < n.first + n.count; ++i) {
+            const uint32_t tr = X_.prims[i];
+            if (patch(map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)), e.sep_only != 0)) return true;
+            if (aborted()) return false;
+        }
+        return false;
+    }
+
+    // The whole-leaf certificates (clear only: every triangle of the leaf then lies outside
+    // Y or within eps + delta of free space): true when one holds.
+    CADMATE_HD bool leaf_cleared_whole(const BvhNode& n, const PairEntry& e) {
         // Whole leaf first: if all its vertices lie in certified free space, so does
         // their convex hull, which holds every triangle of the leaf.
         V3 pts[24];
@@ -201,7 +260,7 @@ private:
             leaf_outside(n, pts, e.hint)) {
             ++patches;
             contact = true;
-            return false;
+            return true;
         }
         // (A Y of integer winding number has the cheaper disjointness certificates.)
         if (!Y_.integer_winding && n.count > 1 && np == int(3 * n.count)) {
@@ -214,13 +273,8 @@ private:
             const bool touching = closest_point(Y_, centre, tol_.eps).dist <= tol_.eps;
             if (touching && free_space(pts, np, centre, rho)) {
                 contact = true;
-                return false;
+                return true;
             }
-        }
-        for (uint32_t i = n.first; i < n.first + n.count; ++i) {
-            const uint32_t tr = X_.prims[i];
-            if (patch(map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)), e.sep_only != 0)) return true;
-            if (aborted()) return false;
         }
         return false;
     }
@@ -243,7 +297,8 @@ private:
                 continue;
             }
             if (verdict == 0 || verdict == kSplitForSeparation)
-                kept[(*nk)++] = PairEntry{c, nearest_tri, (e.sep_only || verdict == kSplitForSeparation) ? 1u : 0u};
+                kept[(*nk)++] = PairEntry{c, nearest_tri, (e.sep_only || verdict == kSplitForSeparation) ? 1u : 0u,
+                                          UINT32_MAX, 0, 0, rho};
         }
         return false;
     }
@@ -333,10 +388,10 @@ private:
     // A triangle of X (in Y's frame) and its longest-edge bisections, depth first in the
     // order a recursion would take (first half, then second half).
     // sep_only: below a separation-only entry (a depth found is contact, not a collision).
-    CADMATE_HD bool patch(V3 a, V3 b, V3 c, bool sep_only) {
+    CADMATE_HD bool patch(V3 a, V3 b, V3 c, bool sep_only, int level = 0) {
         SubTriangle stack[kPatchStack];
         int sp = 0;
-        stack[sp++] = SubTriangle{a, b, c, 0, sep_only};
+        stack[sp++] = SubTriangle{a, b, c, level, sep_only};
         while (sp > 0) {
             if (deadline_.check()) return false;
             const SubTriangle s = stack[--sp];
@@ -352,23 +407,48 @@ private:
                 contact = true;
                 continue;
             }
-            const double ab = norm2(s.a - s.b), bc = norm2(s.b - s.c), ca = norm2(s.c - s.a);
-            const int l = s.level + 1;
-            if (ab >= bc && ab >= ca) {
-                const V3 m = 0.5 * (s.a + s.b);
-                stack[sp++] = SubTriangle{m, s.b, s.c, l, child_sep_only};
-                stack[sp++] = SubTriangle{s.a, m, s.c, l, child_sep_only};
-            } else if (bc >= ca) {
-                const V3 m = 0.5 * (s.b + s.c);
-                stack[sp++] = SubTriangle{m, s.c, s.a, l, child_sep_only};
-                stack[sp++] = SubTriangle{s.b, m, s.a, l, child_sep_only};
-            } else {
-                const V3 m = 0.5 * (s.c + s.a);
-                stack[sp++] = SubTriangle{m, s.a, s.b, l, child_sep_only};
-                stack[sp++] = SubTriangle{s.c, m, s.b, l, child_sep_only};
-            }
+            bisect(s, child_sep_only, &stack[sp], &stack[sp + 1]);
+            sp += 2;
         }
         return false;
+    }
+
+    // Longest-edge bisection of s: *pushed_first, then *popped_first (the half the walk
+    // visits first), one level down.
+    CADMATE_HD static void bisect(const SubTriangle& s, bool sep_only, SubTriangle* pushed_first,
+                                  SubTriangle* popped_first) {
+        const double ab = norm2(s.a - s.b), bc = norm2(s.b - s.c), ca = norm2(s.c - s.a);
+        const int l = s.level + 1;
+        if (ab >= bc && ab >= ca) {
+            const V3 m = 0.5 * (s.a + s.b);
+            *pushed_first = SubTriangle{m, s.b, s.c, l, sep_only};
+            *popped_first = SubTriangle{s.a, m, s.c, l, sep_only};
+        } else if (bc >= ca) {
+            const V3 m = 0.5 * (s.b + s.c);
+            *pushed_first = SubTriangle{m, s.c, s.a, l, sep_only};
+            *popped_first = SubTriangle{s.b, m, s.a, l, sep_only};
+        } else {
+            const V3 m = 0.5 * (s.c + s.a);
+            *pushed_first = SubTriangle{m, s.a, s.b, l, sep_only};
+            *popped_first = SubTriangle{s.c, m, s.b, l, sep_only};
+        }
+    }
+
+    // The (sub)triangle of a triangle entry, in Y's frame: the same bisections as the walk's.
+    CADMATE_HD SubTriangle entry_triangle(const PairEntry& e) const {
+        const uint32_t tr = X_.prims[e.prim];
+        SubTriangle s{map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)), 0, e.sep_only != 0};
+        for (uint32_t k = 0; k < e.level; ++k) {
+            SubTriangle first, second;
+            bisect(s, s.sep_only, &first, &second);
+            s = ((e.path >> k) & 1) ? first : second;
+        }
+        return s;
+    }
+
+    CADMATE_HD static double triangle_size(const SubTriangle& s) {
+        const V3 g = (s.a + s.b + s.c) / 3.0;
+        return sqrt(dmax3(norm2(s.a - g), norm2(s.b - g), norm2(s.c - g)));
     }
 
     // Patch test for a (sub)triangle of X, already in Y's frame.
