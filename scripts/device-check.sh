@@ -71,7 +71,7 @@ GPU_FILTER="${GPU_FILTER:-*Gpu*:*Cuda*:-*Cli*}"
 # Tests that read fixtures from the tree find them here, not at the build machine's path.
 export CADMATE_SOURCE_DIR="$PWD"
 # The sanitizers run the small GPU tests: racecheck is far too slow for the big batch.
-SAN_FILTER="${SAN_FILTER:-ChamferGpu.SmallBatchForTheSanitizers:ChamferGpu.ManySmallPairsAndAnInvalidBatch:CudaDevice*:GpuSweep.PoseIntegration*:GpuSweep.EmptyBatches*:GpuSweep.GeometryCache*:GpuSweep.ChunkCertificatesMatchTheCpuTwin:Qwen3GpuKernels.*:Qwen3Gpu.ForksOf*:Qwen3Gpu.ForkedSamples*:VisionGpuKernels.*:Qwen3Gpu.GraphsAndGemv*}"
+SAN_FILTER="${SAN_FILTER:-ChamferGpu.SmallBatchForTheSanitizers:ChamferGpu.ManySmallPairsAndAnInvalidBatch:CudaDevice*:GpuSweep.PoseIntegration*:GpuSweep.EmptyBatches*:GpuSweep.GeometryCache*:GpuSweep.ChunkCertificatesMatchTheCpuTwin:GpuSweep.SplitPairTests*:Qwen3GpuKernels.*:Qwen3Gpu.ForksOf*:Qwen3Gpu.ForkedSamples*:VisionGpuKernels.*:Qwen3Gpu.GraphsAndGemv*}"
 
 stage_env() {
   say "commit $(cat "$D/COMMIT" 2>/dev/null) (dirty files at bundling: $(wc -l < "$D/DIRTY" 2>/dev/null))"

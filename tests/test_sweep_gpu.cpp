@@ -197,6 +197,45 @@ TEST(GpuSweep, GeometryCacheReusesUploadsAcrossBatches) {
 #endif
 }
 
+// The split full tests' kernels (split, pieces, combine; deferred pieces run on the CPU or
+// their moves handed over) on a batch small enough for the sanitizers: every schedule's
+// results against sweep_move. Short deadlines make pieces defer.
+TEST(GpuSweep, SplitPairTestsMatchTheCpuOnASmallBatch) {
+    SKIP_WITHOUT_GPU();
+#if defined(CADMATE_HAVE_CUDA)
+    Batch b;
+    make_batch(b, small_synthetic(29, 4), 2, 11);
+    SweepOptions opt;
+    std::vector<gpu::GpuSweepTuning> schedules(3);
+    schedules[0].pair_split = 16;
+    schedules[0].defer_ms = 0;
+    schedules[0].cpu_share = 0;
+    schedules[1].pair_split = 3;
+    schedules[1].defer_ms = 1;
+    schedules[1].cpu_share = 0;
+    schedules[2].pair_split = 63;
+    schedules[2].defer_ms = 1;
+    schedules[2].cpu_share = 1;
+    size_t collided = 0;
+    for (const gpu::GpuSweepTuning& t : schedules) {
+        SCOPED_TRACE(gpu::sweep_tuning_text(t));
+        const TuningScope scope(t);
+        gpu::GpuSweepStats st;
+        const auto gpu = gpu::sweep_moves_cuda(b.refs, opt, &st);
+        ASSERT_EQ(gpu.size(), b.refs.size());
+        uint64_t pieces = 0;
+        for (const gpu::GpuRoundStats& r : st.round_stats) pieces += r.pair_pieces;
+        EXPECT_GT(pieces, 0u);  // the split path ran
+        for (size_t i = 0; i < b.refs.size(); ++i) {
+            const TurnCollision cpu = sweep_move(*b.refs[i].assembly, *b.refs[i].geometry, *b.refs[i].move, opt);
+            collided += cpu.collided;
+            expect_same(cpu, gpu[i], i);
+        }
+    }
+    EXPECT_GT(collided, 0u);
+#endif
+}
+
 #if defined(CADMATE_HAVE_CUDA)
 // GPU against CPU on random rollouts of up to `max_kept` real assemblies that `keep` takes
 // (and that have an order), `per_assembly` rollouts each.
