@@ -120,12 +120,19 @@ public:
             const SubTriangle t = entry_triangle(from);
             return patch(t.a, t.b, t.c, t.sep_only, t.level);
         }
-        PairEntry stack[kBvhStack];
+        // Node entries only below the start (12 bytes a level, not PairEntry's 40: the GPU's
+        // threads keep this stack in local memory).
+        struct NodeEntry {
+            uint32_t node, hint, sep_only;
+        };
+        NodeEntry stack[kBvhStack];
         int sp = 0;
-        stack[sp++] = from;
+        stack[sp++] = NodeEntry{from.node, from.hint, from.sep_only};
         while (sp > 0) {
             if (deadline_.check()) return false;
-            const PairEntry e = stack[--sp];
+            const NodeEntry top = stack[--sp];
+            PairEntry e;
+            e.node = top.node, e.hint = top.hint, e.sep_only = top.sep_only;
             const BvhNode& n = X_.nodes[e.node];
             if (n.leaf()) {
                 if (leaf(n, e)) return true;
@@ -135,7 +142,7 @@ public:
             PairEntry kept[2];
             int nk = 0;
             if (children(n, e, kept, &nk)) return true;
-            for (int k = 0; k < nk && sp < kBvhStack; ++k) stack[sp++] = kept[k];
+            for (int k = 0; k < nk && sp < kBvhStack; ++k) stack[sp++] = NodeEntry{kept[k].node, kept[k].hint, kept[k].sep_only};
         }
         return false;
     }
