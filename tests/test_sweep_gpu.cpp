@@ -82,6 +82,17 @@ std::vector<gpu::GpuSweepTuning> tunings() {
     return {gpu::GpuSweepTuning{}, plain, fine, deferring, handing};
 }
 
+// Every GPU result of b's moves against sweep_move's; returns how many collided.
+size_t expect_gpu_matches_sweep_move(const Batch& b, const SweepOptions& opt, const std::vector<TurnCollision>& gpu) {
+    size_t collided = 0;
+    for (size_t i = 0; i < b.refs.size(); ++i) {
+        const TurnCollision cpu = sweep_move(*b.refs[i].assembly, *b.refs[i].geometry, *b.refs[i].move, opt);
+        collided += cpu.collided;
+        expect_same(cpu, gpu[i], i);
+    }
+    return collided;
+}
+
 // Sets a tuning for one scope and puts the previous one back.
 struct TuningScope {
     gpu::GpuSweepTuning before = gpu::sweep_tuning();
@@ -149,12 +160,7 @@ TEST(GpuSweep, MatchesCpuSweepOnRandomSyntheticRollouts) {
         gpu::GpuSweepStats st;
         const auto gpu = gpu::sweep_moves_cuda(b.refs, opt, &st);
         ASSERT_EQ(gpu.size(), b.refs.size());
-        size_t collided = 0;
-        for (size_t i = 0; i < b.refs.size(); ++i) {
-            const TurnCollision cpu = sweep_move(*b.refs[i].assembly, *b.refs[i].geometry, *b.refs[i].move, opt);
-            collided += cpu.collided;
-            expect_same(cpu, gpu[i], i);
-        }
+        const size_t collided = expect_gpu_matches_sweep_move(b, opt, gpu);
         // The rollouts must exercise both outcomes, or the comparison proves little.
         EXPECT_GT(collided, b.refs.size() / 10);
         EXPECT_LT(collided, b.refs.size());
@@ -226,11 +232,7 @@ TEST(GpuSweep, SplitPairTestsMatchTheCpuOnASmallBatch) {
         uint64_t pieces = 0;
         for (const gpu::GpuRoundStats& r : st.round_stats) pieces += r.pair_pieces;
         EXPECT_GT(pieces, 0u);  // the split path ran
-        for (size_t i = 0; i < b.refs.size(); ++i) {
-            const TurnCollision cpu = sweep_move(*b.refs[i].assembly, *b.refs[i].geometry, *b.refs[i].move, opt);
-            collided += cpu.collided;
-            expect_same(cpu, gpu[i], i);
-        }
+        collided += expect_gpu_matches_sweep_move(b, opt, gpu);
     }
     EXPECT_GT(collided, 0u);
 #endif

@@ -87,6 +87,12 @@ __device__ inline unsigned long long hit_key(uint32_t local, uint32_t slot) {
     return (static_cast<unsigned long long>(local) << 16) | slot;
 }
 
+// The status slot of (pose pd of move m, other part `slot`): a move's items are pose-major.
+__device__ inline unsigned long long item_index(const unsigned long long* item_base, const hd::PoseDesc& pd,
+                                                const hd::MoveDesc& m, uint32_t slot) {
+    return item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + slot;
+}
+
 __global__ void select_kernel(const hd::PoseDesc* poses, uint32_t num_poses, const hd::MoveDesc* moves,
                               const unsigned long long* item_base, const uint8_t* status,
                               const unsigned long long* first_hit, uint32_t stride, uint2* work,
@@ -96,7 +102,7 @@ __global__ void select_kernel(const hd::PoseDesc* poses, uint32_t num_poses, con
     const hd::PoseDesc& pd = poses[p];
     if (pd.local % stride != 0) return;
     const hd::MoveDesc& m = moves[pd.move];
-    const unsigned long long base = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others;
+    const unsigned long long base = item_index(item_base, pd, m, 0);
     const unsigned long long hit = first_hit[pd.move];
     for (uint32_t j = 0; j < m.num_others; ++j) {
         const uint8_t st = status[base + j];
@@ -149,7 +155,7 @@ __global__ void __launch_bounds__(kTestThreads, MinBlocks) test_kernel(const uin
         PairTolerance tol = sweep_tolerance(eps, pd.step);
         tol.deadline_ns = defer_ns ? t0 + defer_ns : 0;
         const hd::Rigid T = hd::pose_rigid(pd.pose);
-        const unsigned long long item = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + w.y;
+        const unsigned long long item = item_index(item_base, pd, m, w.y);
         const bool shallow = status[item] == kShallow;
         const PairResult r = shallow ? hd::test_pair_shallow_surfaces(geoms[m.moving_geom], T, geoms[o.geom], o.T, tol)
                                      : hd::test_pair(geoms[m.moving_geom], T, geoms[o.geom], o.T, tol);
@@ -185,7 +191,7 @@ __global__ void apply_deferred_kernel(const DeferredResult* results, unsigned in
     const uint2 w = work[d.i];
     const hd::PoseDesc& pd = poses[w.x];
     const hd::MoveDesc& m = moves[pd.move];
-    const unsigned long long item = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + w.y;
+    const unsigned long long item = item_index(item_base, pd, m, w.y);
     record_item(d.i, d.r, false, chunks, pd, item, hit_key(pd.local, w.y), rc, status, depth, clearance, first_hit, certs);
 }
 
@@ -225,7 +231,7 @@ __global__ void split_kernel(const uint2* work, unsigned int i0, unsigned int i1
     const hd::OtherDesc& o = others[m.first_other + w.y];
     const PairTolerance tol = item_tolerance(eps, pd);
     const hd::Rigid T = hd::pose_rigid(pd.pose);
-    const unsigned long long item = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + w.y;
+    const unsigned long long item = item_index(item_base, pd, m, w.y);
     const hd::GeomView &X = geoms[m.moving_geom], &Y = geoms[o.geom];
     if (status[item] == kShallow) {  // cheap: no walk to split
         const PairResult r = hd::test_pair_shallow_surfaces(X, T, Y, o.T, tol);
@@ -340,7 +346,7 @@ __global__ void combine_kernel(const uint2* work, unsigned int i0, unsigned int 
     if (key >= first_hit[pd.move]) return;  // a hit this round comes earlier: some pieces were not run
     const ItemSplit& is = splits[i];
     const hd::PieceResult* const by_direction[2] = {results + is.first_piece, results + is.first_piece + is.sp.count[0]};
-    const unsigned long long item = item_base[pd.move] + static_cast<unsigned long long>(pd.local) * m.num_others + w.y;
+    const unsigned long long item = item_index(item_base, pd, m, w.y);
     record_item(i, hd::combine_pair_pieces(is.sp, by_direction, item_tolerance(eps, pd)), false, chunks, pd, item, key,
                 rc, status, depth, clearance, first_hit, certs);
 }

@@ -198,9 +198,7 @@ public:
                 const BvhNode& n = X_.nodes[e.node];
                 if (!leaf_cleared_whole(n, e))
                     for (uint32_t i = n.first; i < n.first + n.count; ++i) {
-                        const uint32_t tr = X_.prims[i];
-                        const SubTriangle t{map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)), 0, false};
-                        made[nm++] = PairEntry{e.node, e.hint, 0, i, 0, 0, triangle_size(t)};
+                        made[nm++] = PairEntry{e.node, e.hint, 0, i, 0, 0, triangle_size(leaf_triangle(i, false))};
                     }
             } else {
                 PairEntry kept[2];
@@ -246,8 +244,8 @@ private:
     CADMATE_HD bool leaf(const BvhNode& n, const PairEntry& e) {
         if (leaf_cleared_whole(n, e)) return false;
         for (uint32_t i = n.first; i < n.first + n.count; ++i) {
-            const uint32_t tr = X_.prims[i];
-            if (patch(map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)), e.sep_only != 0)) return true;
+            const SubTriangle t = leaf_triangle(i, e.sep_only != 0);
+            if (patch(t.a, t.b, t.c, t.sep_only)) return true;
             if (aborted()) return false;
         }
         return false;
@@ -309,7 +307,6 @@ private:
         }
         return false;
     }
-
 
     // A node (or, on a Y whose winding number is not an integer, a patch) far from Y's surface (d > eps) whose
     // ball still reaches it is split rather than cleared by a bound only when that can raise the
@@ -441,10 +438,15 @@ private:
         }
     }
 
+    // The triangle at position i of X's prims, in Y's frame, unsplit.
+    CADMATE_HD SubTriangle leaf_triangle(uint32_t i, bool sep_only) const {
+        const uint32_t tr = X_.prims[i];
+        return SubTriangle{map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)), 0, sep_only};
+    }
+
     // The (sub)triangle of a triangle entry, in Y's frame: the same bisections as the walk's.
     CADMATE_HD SubTriangle entry_triangle(const PairEntry& e) const {
-        const uint32_t tr = X_.prims[e.prim];
-        SubTriangle s{map(vert(X_, tr, 0)), map(vert(X_, tr, 1)), map(vert(X_, tr, 2)), 0, e.sep_only != 0};
+        SubTriangle s = leaf_triangle(e.prim, e.sep_only != 0);
         for (uint32_t k = 0; k < e.level; ++k) {
             SubTriangle first, second;
             bisect(s, s.sep_only, &first, &second);
@@ -908,6 +910,12 @@ CADMATE_HD PairResult test_pair_shallow_surfaces(const GeomView& A, const Rigid&
     return res;
 }
 
+// One direction of P for a pair's frames: 0, A's surface in B; 1, B's surface in A.
+CADMATE_HD SurfaceInside surface_inside(const GeomView& A, const GeomView& B, const PairFrames& f,
+                                       const PairTolerance& tol, int direction) {
+    return direction == 0 ? SurfaceInside(A, B, f.R_ab, f.t_ab, tol) : SurfaceInside(B, A, f.R_ba, f.t_ba, tol);
+}
+
 // A at pose TA, B at pose TB (part-local -> world).
 CADMATE_HD PairResult test_pair(const GeomView& A, const Rigid& TA, const GeomView& B, const Rigid& TB,
                                 const PairTolerance& tol) {
@@ -916,16 +924,11 @@ CADMATE_HD PairResult test_pair(const GeomView& A, const Rigid& TA, const GeomVi
     PairFrames f;
     bool contained = false;
     if (pair_prelude(A, TA, B, TB, tol, &f, &contained, res)) return res;
-    const M3& R_ab = f.R_ab;
-    const M3& R_ba = f.R_ba;
-    const V3& t_ab = f.t_ab;
-    const V3& t_ba = f.t_ba;
-
     // P, both directions (one scratch object alive at a time: they are a few KB each).
     bool contact = contained;
     double sep = 1e300;
     for (int direction = 0; direction < 2; ++direction) {
-        SurfaceInside s = direction == 0 ? SurfaceInside(A, B, R_ab, t_ab, tol) : SurfaceInside(B, A, R_ba, t_ba, tol);
+        SurfaceInside s = surface_inside(A, B, f, tol, direction);
         // A contact already found (a deep point held, or the first direction's) makes the
         // clearance 0 whatever this direction finds: it need not refine separations (its
         // verdict can differ from a fresh start's only where max(P, D) is within delta of eps,
@@ -988,8 +991,7 @@ CADMATE_HD void split_pair_test(const GeomView& A, const Rigid& TA, const GeomVi
     sp->contained = contained;
     if (sp->decided) return;
     for (int direction = 0; direction < 2; ++direction) {
-        SurfaceInside s = direction == 0 ? SurfaceInside(A, B, sp->f.R_ab, sp->f.t_ab, tol)
-                                         : SurfaceInside(B, A, sp->f.R_ba, sp->f.t_ba, tol);
+        SurfaceInside s = surface_inside(A, B, sp->f, tol, direction);
         s.contact = contained;
         sp->hit[direction] = s.expand(want, out + direction * cap, cap, &sp->count[direction]);
         sp->hit_depth[direction] = s.depth;
@@ -1002,8 +1004,7 @@ CADMATE_HD void split_pair_test(const GeomView& A, const Rigid& TA, const GeomVi
 // One piece of direction `direction` (0: A's surface in B, 1: B's in A), from a fresh walk.
 CADMATE_HD PieceResult run_pair_piece(const GeomView& A, const GeomView& B, const PairSplit& sp,
                                       const PairTolerance& tol, int direction, PairEntry e) {
-    SurfaceInside s = direction == 0 ? SurfaceInside(A, B, sp.f.R_ab, sp.f.t_ab, tol)
-                                     : SurfaceInside(B, A, sp.f.R_ba, sp.f.t_ba, tol);
+    SurfaceInside s = surface_inside(A, B, sp.f, tol, direction);
     s.contact = sp.contained;
     PieceResult r;
     r.collide = s.run_from(e);
